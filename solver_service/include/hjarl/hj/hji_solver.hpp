@@ -1,0 +1,419 @@
+#pragma once
+// The HJI level-set solver: Lax-Friedrichs numerical Hamiltonian over upwind derivatives, integrated
+// with a TVD Runge-Kutta scheme at a CFL time step (reachability_problem.hpp states the equation).
+//
+// Work is organised by grid lines along the last (contiguous) dimension: for every line the
+// one-sided derivatives of all dimensions are formed from neighbouring lines, so inner loops run
+// over contiguous memory and vectorise; lines are shared among threads (OpenMP). All buffers are
+// allocated before the first step: time stepping allocates nothing.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <functional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <omp.h>
+
+#include "hjarl/hj/boundary_conditions.hpp"
+#include "hjarl/hj/grid.hpp"
+#include "hjarl/hj/hamiltonian.hpp"
+#include "hjarl/hj/reachability_problem.hpp"
+#include "hjarl/hj/solver_settings.hpp"
+#include "hjarl/hj/tvd_runge_kutta.hpp"
+#include "hjarl/hj/upwind_derivatives.hpp"
+
+namespace hjarl::hj {
+
+struct SolveProgress {
+  std::int64_t step = 0;
+  double time = 0.0;        // backward time reached
+  double horizon = 0.0;
+  double dt = 0.0;
+  double max_change = 0.0;  // max |V_new - V_old| of this step
+  double elapsed = 0.0;     // wall-clock seconds since the start
+};
+
+struct SolveResult {
+  std::vector<float> values;
+  std::vector<std::vector<float>> slices;  // when TimeSettings::keep_slices
+  std::vector<double> slice_times;
+  std::int64_t steps = 0;
+  double time_reached = 0.0;
+  bool converged = false;
+  double seconds = 0.0;
+  double node_updates_per_second = 0.0;  // grid nodes x time steps / seconds
+};
+
+// Bytes the solver will hold for this problem (value buffers, l, g, slices), to refuse up front.
+std::uint64_t solver_memory_bytes(const Grid& grid, const SolverSettings& settings, const TimeSettings& time,
+                                  bool has_avoid);
+
+// Throws std::invalid_argument when settings or time settings are out of range.
+void validate(const SolverSettings& settings, const TimeSettings& time);
+
+namespace detail {
+
+template <class S>
+struct NodeBounds {
+  // Per-dimension maximum over the grid of alpha_i(x), and max over x of sum_i alpha_i(x) / dx_i.
+  std::vector<float> alpha_max;
+  double cfl_rate = 0.0;
+};
+
+template <class S>
+NodeBounds<S> dissipation_over_grid(const Grid& grid, const S& sys) {
+  constexpr int N = S::kStateDim;
+  NodeBounds<S> out;
+  out.alpha_max.assign(N, 0.0f);
+  const Index n = grid.size();
+  double rate = 0.0;
+  std::vector<float> amax(N, 0.0f);
+#pragma omp parallel
+  {
+    std::vector<float> local_max(N, 0.0f);
+    double local_rate = 0.0;
+    double xd[kMaxDims];
+    float x[N], alpha[N];
+#pragma omp for schedule(static)
+    for (Index k = 0; k < n; ++k) {
+      grid.state(k, xd);
+      for (int d = 0; d < N; ++d) x[d] = static_cast<float>(xd[d]);
+      dissipation_bounds(sys, x, alpha);
+      double r = 0.0;
+      for (int d = 0; d < N; ++d) {
+        local_max[d] = std::max(local_max[d], alpha[d]);
+        r += alpha[d] / grid.spacing(d);
+      }
+      local_rate = std::max(local_rate, r);
+    }
+#pragma omp critical
+    {
+      for (int d = 0; d < N; ++d) amax[d] = std::max(amax[d], local_max[d]);
+      rate = std::max(rate, local_rate);
+    }
+  }
+  out.alpha_max = amax;
+  out.cfl_rate = rate;
+  return out;
+}
+
+// Per-thread buffers for one grid line.
+struct LineWorkspace {
+  std::vector<float> padded;  // the line itself with ghost cells at both ends
+  std::vector<float> ghosts;  // extrapolated neighbour lines of non-periodic dimensions
+  std::vector<float> dm, dp;  // one-sided derivatives, N x n_last
+  std::vector<float> coord;   // coordinates of the last dimension
+};
+
+struct StageIo {
+  const float* source;   // V_{s-1}: the stencil is read here
+  const float* initial;  // V_0
+  float* out;            // V_s (may alias initial: each node is read before it is written)
+  float weight_of_initial;
+  float dt;
+  bool track_change;
+};
+
+template <class S, class Scheme, bool kLocal>
+class StageKernel {
+ public:
+  static constexpr int N = S::kStateDim;
+  static constexpr int G = Scheme::kGhost;
+
+  StageKernel(const Grid& grid, const S& sys, const ReachabilityProblem& problem, const NodeBounds<S>& bounds)
+      : grid_(grid), sys_(sys), problem_(problem), n_last_(grid.points(N - 1)) {
+    for (int d = 0; d < N; ++d) {
+      inv_dx_[d] = static_cast<float>(1.0 / grid.spacing(d));
+      alpha_global_[d] = bounds.alpha_max[d];
+    }
+    for (int d = 0; d < N; ++d)
+      if (grid.points(d) < G + 1)
+        throw std::invalid_argument("grid: dimension " + std::to_string(d) + " has " +
+                                    std::to_string(grid.points(d)) + " points; the scheme needs at least " +
+                                    std::to_string(G + 1));
+  }
+
+  LineWorkspace make_workspace() const {
+    LineWorkspace w;
+    w.padded.assign(n_last_ + 2 * G, 0.0f);
+    w.ghosts.assign(static_cast<std::size_t>(2 * G) * n_last_, 0.0f);
+    w.dm.assign(static_cast<std::size_t>(N) * n_last_, 0.0f);
+    w.dp.assign(static_cast<std::size_t>(N) * n_last_, 0.0f);
+    w.coord.resize(n_last_);
+    for (int j = 0; j < n_last_; ++j) w.coord[j] = static_cast<float>(grid_.coordinate(N - 1, j));
+    return w;
+  }
+
+  // One Runge-Kutta stage over every line; returns max |out - initial| when io.track_change.
+  float run(const StageIo& io, std::vector<LineWorkspace>& workspaces) const {
+    const Index lines = grid_.size() / n_last_;
+    float change = 0.0f;
+#pragma omp parallel reduction(max : change)
+    {
+      LineWorkspace& w = workspaces[omp_get_thread_num()];
+#pragma omp for schedule(static)
+      for (Index line = 0; line < lines; ++line) change = std::max(change, run_line(io, line, w));
+    }
+    return change;
+  }
+
+ private:
+  float run_line(const StageIo& io, Index line, LineWorkspace& w) const {
+    int m[kMaxDims] = {};
+    const Index base = line * n_last_;
+    grid_.unflatten(base, m);
+    const float* V = io.source;
+
+    // Last dimension: copy the line into a padded buffer and fill its ghost cells.
+    {
+      float* pad = w.padded.data();
+      for (int j = 0; j < n_last_; ++j) pad[G + j] = V[base + j];
+      for (int k = 1; k <= G; ++k) {
+        if (grid_.periodic(N - 1)) {
+          pad[G - k] = V[base + n_last_ - k];
+          pad[G + n_last_ - 1 + k] = V[base + k - 1];
+        } else {
+          pad[G - k] = extrapolate_away_from_zero(pad[G], pad[G + 1], k);
+          pad[G + n_last_ - 1 + k] = extrapolate_away_from_zero(pad[G + n_last_ - 1], pad[G + n_last_ - 2], k);
+        }
+      }
+      float* dm = &w.dm[static_cast<std::size_t>(N - 1) * n_last_];
+      float* dp = &w.dp[static_cast<std::size_t>(N - 1) * n_last_];
+      const float inv = inv_dx_[N - 1];
+#pragma omp simd
+      for (int j = 0; j < n_last_; ++j) {
+        const float* centre = pad + G + j;
+        Scheme::derivatives([centre](int k) { return centre[k]; }, inv, dm[j], dp[j]);
+      }
+    }
+
+    // Other dimensions: neighbour lines at offsets -G..G, wrapped or extrapolated off the edges.
+    for (int d = 0; d < N - 1; ++d) {
+      const float* rows[2 * G + 1];
+      const int n = grid_.points(d);
+      const Index stride = grid_.stride(d);
+      for (int k = -G; k <= G; ++k) {
+        const int i = m[d] + k;
+        if (i >= 0 && i < n) {
+          rows[k + G] = V + base + k * stride;
+        } else if (grid_.periodic(d)) {
+          const int wrapped = (i + n) % n;
+          rows[k + G] = V + base + (wrapped - m[d]) * stride;
+        } else {
+          const int edge = i < 0 ? 0 : n - 1;
+          const int inner = i < 0 ? 1 : n - 2;
+          const int distance = i < 0 ? -i : i - (n - 1);
+          const float* e = V + base + (edge - m[d]) * stride;
+          const float* in = V + base + (inner - m[d]) * stride;
+          float* ghost = &w.ghosts[static_cast<std::size_t>(k + G - (k > 0 ? 1 : 0)) * n_last_];
+          for (int j = 0; j < n_last_; ++j) ghost[j] = extrapolate_away_from_zero(e[j], in[j], distance);
+          rows[k + G] = ghost;
+        }
+      }
+      float* __restrict dm = &w.dm[static_cast<std::size_t>(d) * n_last_];
+      float* __restrict dp = &w.dp[static_cast<std::size_t>(d) * n_last_];
+      const float inv = inv_dx_[d];
+#pragma omp simd
+      for (int j = 0; j < n_last_; ++j)
+        Scheme::derivatives([&rows, j](int k) { return rows[k + G][j]; }, inv, dm[j], dp[j]);
+    }
+
+    // Lax-Friedrichs numerical Hamiltonian, the Runge-Kutta combination and the mode's projection.
+    switch (problem_.mode) {
+      case ProblemMode::brs: return finish_line<ProblemMode::brs>(io, base, m, w);
+      case ProblemMode::brt: return finish_line<ProblemMode::brt>(io, base, m, w);
+      case ProblemMode::reach_avoid:
+        return problem_.avoid.empty() ? finish_line<ProblemMode::reach_avoid, false>(io, base, m, w)
+                                      : finish_line<ProblemMode::reach_avoid, true>(io, base, m, w);
+      case ProblemMode::max_over_time: return finish_line<ProblemMode::max_over_time>(io, base, m, w);
+    }
+    return 0.0f;
+  }
+
+  template <ProblemMode kMode, bool kAvoid = false>
+  float finish_line(const StageIo& io, Index base, const int* m, LineWorkspace& w) const {
+    float x[N];
+    for (int d = 0; d < N - 1; ++d) x[d] = static_cast<float>(grid_.coordinate(d, m[d]));
+    const float* __restrict l = problem_.target.data() + base;
+    const float* __restrict g = kAvoid ? problem_.avoid.data() + base : nullptr;
+    const float* V0 = io.initial + base;
+    const float* __restrict Vs = io.source + base;
+    float* out = io.out + base;
+    const float* __restrict dm = w.dm.data();
+    const float* __restrict dp = w.dp.data();
+    const float* __restrict coord = w.coord.data();
+    const float a = io.weight_of_initial, b = 1.0f - io.weight_of_initial, dt = io.dt;
+    const int n = n_last_;
+    float change = 0.0f;
+#pragma omp simd reduction(max : change)
+    for (int j = 0; j < n; ++j) {
+      float xj[N], p[N], alpha[N];
+      for (int d = 0; d < N - 1; ++d) xj[d] = x[d];
+      xj[N - 1] = coord[j];
+      for (int d = 0; d < N; ++d) p[d] = 0.5f * (dm[d * n + j] + dp[d * n + j]);
+      if constexpr (kLocal) {
+        dissipation_bounds(sys_, xj, alpha);
+      } else {
+        for (int d = 0; d < N; ++d) alpha[d] = alpha_global_[d];
+      }
+      float rate = hamiltonian(sys_, xj, p);
+      for (int d = 0; d < N; ++d) rate += 0.5f * alpha[d] * (dp[d * n + j] - dm[d * n + j]);
+      if constexpr (kMode == ProblemMode::brt) rate = std::min(rate, 0.0f);
+      const float v0 = V0[j];
+      float v = a * v0 + b * (Vs[j] + dt * rate);
+      if constexpr (kMode == ProblemMode::reach_avoid) {
+        v = std::min(v, l[j]);
+        if constexpr (kAvoid) v = std::max(v, g[j]);
+      } else if constexpr (kMode == ProblemMode::max_over_time) {
+        v = std::max(v, l[j]);
+      }
+      change = std::max(change, std::fabs(v - v0));
+      out[j] = v;
+    }
+    return change;
+  }
+
+  const Grid& grid_;
+  const S& sys_;
+  const ReachabilityProblem& problem_;
+  const int n_last_;
+  float inv_dx_[N];
+  float alpha_global_[N];
+};
+
+template <class S, class Scheme, bool kLocal>
+SolveResult solve_with(const Grid& grid, const S& sys, const ReachabilityProblem& problem,
+                       const SolverSettings& settings, const TimeSettings& time,
+                       const std::function<void(const SolveProgress&)>& progress) {
+  using Clock = std::chrono::steady_clock;
+  const auto start = Clock::now();
+  const auto bounds = dissipation_over_grid(grid, sys);
+  const StageKernel<S, Scheme, kLocal> kernel(grid, sys, problem, bounds);
+  double rate = bounds.cfl_rate;
+  if (!kLocal) {
+    rate = 0.0;
+    for (int d = 0; d < S::kStateDim; ++d) rate += bounds.alpha_max[d] / grid.spacing(d);
+  }
+  if (!(rate > 0.0)) throw std::invalid_argument("solver: the dynamics are zero everywhere on the grid");
+  const double dt_cfl = settings.cfl / rate;
+
+  const std::size_t n = static_cast<std::size_t>(grid.size());
+  SolveResult result;
+  std::vector<float> v0(n), v1(n), v2;
+  const TvdRkTableau rk = tableau(settings.time_integrator);
+  if (rk.stages == 3) v2.resize(n);
+#pragma omp parallel for schedule(static)
+  for (std::size_t k = 0; k < n; ++k) {
+    float v = problem.target[k];
+    if (problem.mode == ProblemMode::reach_avoid && !problem.avoid.empty()) v = std::max(v, problem.avoid[k]);
+    v0[k] = v;
+  }
+  std::vector<LineWorkspace> workspaces;
+  for (int t = 0; t < omp_get_max_threads(); ++t) workspaces.push_back(kernel.make_workspace());
+
+  const bool saving = time.save_interval > 0.0;
+  const bool converging = time.convergence_tolerance > 0.0;
+  std::vector<float> last_saved;
+  if (converging) last_saved = v0;
+  if (saving && time.keep_slices) {
+    result.slices.push_back(v0);
+    result.slice_times.push_back(0.0);
+  }
+
+  double t = 0.0;
+  double next_save = saving ? time.save_interval : time.horizon;
+  std::int64_t steps = 0;
+  while (t < time.horizon * (1.0 - 1e-12)) {
+    const double target_time = std::min(next_save, time.horizon);
+    double dt = std::min(dt_cfl, target_time - t);
+    // Avoid a sliver of a step just before a save time: split the remainder evenly instead.
+    if (target_time - t - dt < 1e-3 * dt_cfl) dt = target_time - t;
+    float change = 0.0f;
+    for (int s = 0; s < rk.stages; ++s) {
+      const bool last = s == rk.stages - 1;
+      StageIo io;
+      io.initial = v0.data();
+      io.source = s == 0 ? v0.data() : (s == 1 ? v1.data() : v2.data());
+      io.out = (last && s > 0) ? v0.data() : (s == 0 ? v1.data() : v2.data());
+      io.weight_of_initial = rk.weight_of_initial[s];
+      io.dt = static_cast<float>(dt);
+      io.track_change = last;
+      change = kernel.run(io, workspaces);
+    }
+    if (rk.stages == 1) std::swap(v0, v1);
+    t = (target_time - t - dt == 0.0) ? target_time : t + dt;
+    ++steps;
+    if (progress) {
+      SolveProgress p;
+      p.step = steps;
+      p.time = t;
+      p.horizon = time.horizon;
+      p.dt = dt;
+      p.max_change = change;
+      p.elapsed = std::chrono::duration<double>(Clock::now() - start).count();
+      progress(p);
+    }
+    if (saving && t >= next_save * (1.0 - 1e-12)) {
+      next_save += time.save_interval;
+      if (time.keep_slices) {
+        result.slices.push_back(v0);
+        result.slice_times.push_back(t);
+      }
+      if (converging) {
+        float diff = 0.0f;
+#pragma omp parallel for reduction(max : diff) schedule(static)
+        for (std::size_t k = 0; k < n; ++k) diff = std::max(diff, std::fabs(v0[k] - last_saved[k]));
+        if (diff < time.convergence_tolerance) {
+          result.converged = true;
+          break;
+        }
+        std::copy(v0.begin(), v0.end(), last_saved.begin());
+      }
+    }
+  }
+  result.values = std::move(v0);
+  result.steps = steps;
+  result.time_reached = t;
+  result.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  result.node_updates_per_second =
+      result.seconds > 0 ? static_cast<double>(grid.size()) * static_cast<double>(steps) / result.seconds : 0.0;
+  return result;
+}
+
+}  // namespace detail
+
+// Solves the problem on the grid for system `sys`. `problem.target` (and `problem.avoid`, when given)
+// hold grid.size() values. `progress`, when set, is called after every time step.
+template <class S>
+SolveResult solve(const Grid& grid, const S& sys, const ReachabilityProblem& problem, const SolverSettings& settings,
+                  const TimeSettings& time, const std::function<void(const SolveProgress&)>& progress = {}) {
+  if (grid.ndim() != S::kStateDim)
+    throw std::invalid_argument("solver: the system has " + std::to_string(S::kStateDim) +
+                                " states but the grid has " + std::to_string(grid.ndim()) + " dimensions");
+  validate(settings, time);
+  const auto n = static_cast<std::size_t>(grid.size());
+  if (problem.target.size() != n)
+    throw std::invalid_argument("solver: target has " + std::to_string(problem.target.size()) + " values, grid has " +
+                                std::to_string(n));
+  if (!problem.avoid.empty() && problem.avoid.size() != n)
+    throw std::invalid_argument("solver: avoid has " + std::to_string(problem.avoid.size()) + " values, grid has " +
+                                std::to_string(n));
+  if (!problem.avoid.empty() && problem.mode != ProblemMode::reach_avoid)
+    throw std::invalid_argument("solver: an avoid set is only used by the reach_avoid mode");
+  const bool local = settings.dissipation == Dissipation::local;
+  auto run = [&]<class Scheme>() {
+    return local ? detail::solve_with<S, Scheme, true>(grid, sys, problem, settings, time, progress)
+                 : detail::solve_with<S, Scheme, false>(grid, sys, problem, settings, time, progress);
+  };
+  switch (settings.spatial_scheme) {
+    case SpatialScheme::upwind1: return run.template operator()<Upwind1>();
+    case SpatialScheme::eno2: return run.template operator()<Eno2>();
+    case SpatialScheme::weno5: return run.template operator()<Weno5>();
+  }
+  throw std::invalid_argument("solver: unknown spatial scheme");
+}
+
+}  // namespace hjarl::hj
