@@ -1,10 +1,13 @@
 // hjarl-solver: solve HJI value functions, query them, plot them, benchmark the solver.
 #include <CLI/CLI.hpp>
+#include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
 #include "solver_commands.hpp"
 
 int main(int argc, char** argv) {
+  // stdout carries only the JSON results (scripts parse it); progress, warnings and errors go to stderr.
+  spdlog::set_default_logger(spdlog::stderr_color_mt("hjarl-solver"));
   CLI::App app{"hjarl-solver: Hamilton-Jacobi-Isaacs value functions for HJARL"};
   app.require_subcommand(1);
   hjarl::solver_app::add_solve_command(app);

@@ -17,6 +17,8 @@
 //   void dissipation_bounds(const float* x, float* alpha) const;
 #include <cmath>
 
+#include "hjarl/hj/inline.hpp"
+
 #include "hjarl/hj/input_set.hpp"
 
 namespace hjarl::hj {
@@ -37,20 +39,20 @@ struct AffineTerms {
 };
 
 template <class S>
-inline void evaluate_terms(const S& sys, const float* x, AffineTerms<S>& t) {
+HJARL_INLINE void evaluate_terms(const S& sys, const float* x, AffineTerms<S>& t) {
   sys.dynamics(x, t.f, t.G, t.D);
 }
 
 // c = p^T B for an N x J row-major B.
 template <int N, int J>
-inline void row_times(const float* p, const float* B, float* c) {
+HJARL_INLINE void row_times(const float* p, const float* B, float* c) {
   for (int j = 0; j < J; ++j) c[j] = 0.0f;
   for (int i = 0; i < N; ++i)
     for (int j = 0; j < J; ++j) c[j] += p[i] * B[i * J + j];
 }
 
 template <class S>
-inline float generic_hamiltonian(const S& sys, const AffineTerms<S>& t, const float* p) {
+HJARL_INLINE float generic_hamiltonian(const S& sys, const AffineTerms<S>& t, const float* p) {
   constexpr int N = S::kStateDim, M = S::kControlDim, K = S::kDisturbanceDim;
   float h = 0.0f;
   for (int i = 0; i < N; ++i) h += p[i] * t.f[i];
@@ -68,7 +70,7 @@ inline float generic_hamiltonian(const S& sys, const AffineTerms<S>& t, const fl
 }
 
 template <class S>
-inline float generic_hamiltonian(const S& sys, const float* x, const float* p) {
+HJARL_INLINE float generic_hamiltonian(const S& sys, const float* x, const float* p) {
   AffineTerms<S> t;
   evaluate_terms(sys, x, t);
   return generic_hamiltonian(sys, t, p);
@@ -76,7 +78,7 @@ inline float generic_hamiltonian(const S& sys, const float* x, const float* p) {
 
 // H(x, p): the system's closed form when it has one, the generic form otherwise.
 template <class S>
-inline float hamiltonian(const S& sys, const float* x, const float* p) {
+HJARL_INLINE float hamiltonian(const S& sys, const float* x, const float* p) {
   if constexpr (HasClosedFormHamiltonian<S>) {
     return sys.hamiltonian(x, p);
   } else {
@@ -86,7 +88,7 @@ inline float hamiltonian(const S& sys, const float* x, const float* p) {
 
 // The optimal control at x for a value gradient p (u has kControlDim entries).
 template <class S>
-inline void optimal_control(const S& sys, const float* x, const float* p, float* u) {
+HJARL_INLINE void optimal_control(const S& sys, const float* x, const float* p, float* u) {
   constexpr int N = S::kStateDim, M = S::kControlDim;
   if constexpr (M > 0) {
     AffineTerms<S> t;
@@ -99,7 +101,7 @@ inline void optimal_control(const S& sys, const float* x, const float* p, float*
 
 // The worst-case disturbance at x for a value gradient p: it plays against the control.
 template <class S>
-inline void optimal_disturbance(const S& sys, const float* x, const float* p, float* d) {
+HJARL_INLINE void optimal_disturbance(const S& sys, const float* x, const float* p, float* d) {
   constexpr int N = S::kStateDim, K = S::kDisturbanceDim;
   if constexpr (K > 0) {
     AffineTerms<S> t;
@@ -112,7 +114,7 @@ inline void optimal_disturbance(const S& sys, const float* x, const float* p, fl
 
 // alpha_i(x) >= max over u, d of |f_i(x, u, d)| >= |dH/dp_i|: the Lax-Friedrichs dissipation bound.
 template <class S>
-inline void generic_dissipation_bounds(const S& sys, const AffineTerms<S>& t, float* alpha) {
+HJARL_INLINE void generic_dissipation_bounds(const S& sys, const AffineTerms<S>& t, float* alpha) {
   constexpr int N = S::kStateDim, M = S::kControlDim, K = S::kDisturbanceDim;
   for (int i = 0; i < N; ++i) {
     float centre = t.f[i];
@@ -130,14 +132,14 @@ inline void generic_dissipation_bounds(const S& sys, const AffineTerms<S>& t, fl
 }
 
 template <class S>
-inline void generic_dissipation_bounds(const S& sys, const float* x, float* alpha) {
+HJARL_INLINE void generic_dissipation_bounds(const S& sys, const float* x, float* alpha) {
   AffineTerms<S> t;
   evaluate_terms(sys, x, t);
   generic_dissipation_bounds(sys, t, alpha);
 }
 
 template <class S>
-inline void dissipation_bounds(const S& sys, const float* x, float* alpha) {
+HJARL_INLINE void dissipation_bounds(const S& sys, const float* x, float* alpha) {
   if constexpr (HasClosedFormDissipation<S>) {
     sys.dissipation_bounds(x, alpha);
   } else {
@@ -147,7 +149,7 @@ inline void dissipation_bounds(const S& sys, const float* x, float* alpha) {
 
 // Full dynamics f(x, u, d).
 template <class S>
-inline void dynamics(const S& sys, const float* x, const float* u, const float* d, float* xdot) {
+HJARL_INLINE void dynamics(const S& sys, const float* x, const float* u, const float* d, float* xdot) {
   constexpr int N = S::kStateDim, M = S::kControlDim, K = S::kDisturbanceDim;
   AffineTerms<S> t;
   evaluate_terms(sys, x, t);

@@ -100,12 +100,19 @@ NodeBounds<S> dissipation_over_grid(const Grid& grid, const S& sys) {
   return out;
 }
 
+// Lines are processed in whole vector widths: loops run to the padded length and the lanes past the
+// line's end compute values that are thrown away, so no loop has a scalar remainder. Value arrays carry
+// kLinePad floats of slack at their end so those lanes may read past the last line.
+inline constexpr int kLinePad = 16;
+inline int padded_length(int n) { return (n + kLinePad - 1) / kLinePad * kLinePad; }
+
 // Per-thread buffers for one grid line.
 struct LineWorkspace {
   std::vector<float> padded;  // the line itself with ghost cells at both ends
   std::vector<float> ghosts;  // extrapolated neighbour lines of non-periodic dimensions
   std::vector<float> dm, dp;  // one-sided derivatives, N x n_last
   std::vector<float> coord;   // coordinates of the last dimension
+  std::vector<float> rate;    // numerical Hamiltonian of each node of the line
 };
 
 struct StageIo {
@@ -124,7 +131,7 @@ class StageKernel {
   static constexpr int G = Scheme::kGhost;
 
   StageKernel(const Grid& grid, const S& sys, const ReachabilityProblem& problem, const NodeBounds<S>& bounds)
-      : grid_(grid), sys_(sys), problem_(problem), n_last_(grid.points(N - 1)) {
+      : grid_(grid), sys_(sys), problem_(problem), n_last_(grid.points(N - 1)), n_pad_(padded_length(n_last_)) {
     for (int d = 0; d < N; ++d) {
       inv_dx_[d] = static_cast<float>(1.0 / grid.spacing(d));
       alpha_global_[d] = bounds.alpha_max[d];
@@ -138,12 +145,14 @@ class StageKernel {
 
   LineWorkspace make_workspace() const {
     LineWorkspace w;
-    w.padded.assign(n_last_ + 2 * G, 0.0f);
-    w.ghosts.assign(static_cast<std::size_t>(2 * G) * n_last_, 0.0f);
-    w.dm.assign(static_cast<std::size_t>(N) * n_last_, 0.0f);
-    w.dp.assign(static_cast<std::size_t>(N) * n_last_, 0.0f);
-    w.coord.resize(n_last_);
-    for (int j = 0; j < n_last_; ++j) w.coord[j] = static_cast<float>(grid_.coordinate(N - 1, j));
+    w.padded.assign(n_pad_ + 2 * G, 0.0f);
+    w.ghosts.assign(static_cast<std::size_t>(2 * G) * n_pad_, 0.0f);
+    w.dm.assign(static_cast<std::size_t>(N) * n_pad_, 0.0f);
+    w.dp.assign(static_cast<std::size_t>(N) * n_pad_, 0.0f);
+    w.rate.assign(n_pad_, 0.0f);
+    w.coord.resize(n_pad_);
+    // Lanes past the end repeat the last coordinate: their garbage stays finite.
+    for (int j = 0; j < n_pad_; ++j) w.coord[j] = static_cast<float>(grid_.coordinate(N - 1, std::min(j, n_last_ - 1)));
     return w;
   }
 
@@ -180,14 +189,11 @@ class StageKernel {
           pad[G + n_last_ - 1 + k] = extrapolate_away_from_zero(pad[G + n_last_ - 1], pad[G + n_last_ - 2], k);
         }
       }
-      float* dm = &w.dm[static_cast<std::size_t>(N - 1) * n_last_];
-      float* dp = &w.dp[static_cast<std::size_t>(N - 1) * n_last_];
-      const float inv = inv_dx_[N - 1];
-#pragma omp simd
-      for (int j = 0; j < n_last_; ++j) {
-        const float* centre = pad + G + j;
-        Scheme::derivatives([centre](int k) { return centre[k]; }, inv, dm[j], dp[j]);
-      }
+      float* dm = &w.dm[static_cast<std::size_t>(N - 1) * n_pad_];
+      float* dp = &w.dp[static_cast<std::size_t>(N - 1) * n_pad_];
+      const float* rows[2 * G + 1];
+      for (int k = 0; k <= 2 * G; ++k) rows[k] = pad + k;
+      line_derivatives<Scheme>(rows, n_pad_, inv_dx_[N - 1], dm, dp);
     }
 
     // Other dimensions: neighbour lines at offsets -G..G, wrapped or extrapolated off the edges.
@@ -208,17 +214,14 @@ class StageKernel {
           const int distance = i < 0 ? -i : i - (n - 1);
           const float* e = V + base + (edge - m[d]) * stride;
           const float* in = V + base + (inner - m[d]) * stride;
-          float* ghost = &w.ghosts[static_cast<std::size_t>(k + G - (k > 0 ? 1 : 0)) * n_last_];
-          for (int j = 0; j < n_last_; ++j) ghost[j] = extrapolate_away_from_zero(e[j], in[j], distance);
+          float* ghost = &w.ghosts[static_cast<std::size_t>(k + G - (k > 0 ? 1 : 0)) * n_pad_];
+          for (int j = 0; j < n_pad_; ++j) ghost[j] = extrapolate_away_from_zero(e[j], in[j], distance);
           rows[k + G] = ghost;
         }
       }
-      float* __restrict dm = &w.dm[static_cast<std::size_t>(d) * n_last_];
-      float* __restrict dp = &w.dp[static_cast<std::size_t>(d) * n_last_];
-      const float inv = inv_dx_[d];
-#pragma omp simd
-      for (int j = 0; j < n_last_; ++j)
-        Scheme::derivatives([&rows, j](int k) { return rows[k + G][j]; }, inv, dm[j], dp[j]);
+      float* __restrict dm = &w.dm[static_cast<std::size_t>(d) * n_pad_];
+      float* __restrict dp = &w.dp[static_cast<std::size_t>(d) * n_pad_];
+      line_derivatives<Scheme>(rows, n_pad_, inv_dx_[d], dm, dp);
     }
 
     // Lax-Friedrichs numerical Hamiltonian, the Runge-Kutta combination and the mode's projection.
@@ -245,10 +248,8 @@ class StageKernel {
     const float* __restrict dm = w.dm.data();
     const float* __restrict dp = w.dp.data();
     const float* __restrict coord = w.coord.data();
-    const float a = io.weight_of_initial, b = 1.0f - io.weight_of_initial, dt = io.dt;
-    const int n = n_last_;
-    float change = 0.0f;
-#pragma omp simd reduction(max : change)
+    float* __restrict rate = w.rate.data();
+    const int n = n_pad_;
     for (int j = 0; j < n; ++j) {
       float xj[N], p[N], alpha[N];
       for (int d = 0; d < N - 1; ++d) xj[d] = x[d];
@@ -259,11 +260,16 @@ class StageKernel {
       } else {
         for (int d = 0; d < N; ++d) alpha[d] = alpha_global_[d];
       }
-      float rate = hamiltonian(sys_, xj, p);
-      for (int d = 0; d < N; ++d) rate += 0.5f * alpha[d] * (dp[d * n + j] - dm[d * n + j]);
-      if constexpr (kMode == ProblemMode::brt) rate = std::min(rate, 0.0f);
+      float r = hamiltonian(sys_, xj, p);
+      for (int d = 0; d < N; ++d) r += 0.5f * alpha[d] * (dp[d * n + j] - dm[d * n + j]);
+      if constexpr (kMode == ProblemMode::brt) r = std::min(r, 0.0f);
+      rate[j] = r;
+    }
+    const float a = io.weight_of_initial, b = 1.0f - io.weight_of_initial, dt = io.dt;
+    float change = 0.0f;
+    for (int j = 0; j < n_last_; ++j) {
       const float v0 = V0[j];
-      float v = a * v0 + b * (Vs[j] + dt * rate);
+      float v = a * v0 + b * (Vs[j] + dt * rate[j]);
       if constexpr (kMode == ProblemMode::reach_avoid) {
         v = std::min(v, l[j]);
         if constexpr (kAvoid) v = std::max(v, g[j]);
@@ -280,6 +286,7 @@ class StageKernel {
   const S& sys_;
   const ReachabilityProblem& problem_;
   const int n_last_;
+  const int n_pad_;
   float inv_dx_[N];
   float alpha_global_[N];
 };
@@ -302,9 +309,9 @@ SolveResult solve_with(const Grid& grid, const S& sys, const ReachabilityProblem
 
   const std::size_t n = static_cast<std::size_t>(grid.size());
   SolveResult result;
-  std::vector<float> v0(n), v1(n), v2;
+  std::vector<float> v0(n + kLinePad), v1(n + kLinePad), v2;
   const TvdRkTableau rk = tableau(settings.time_integrator);
-  if (rk.stages == 3) v2.resize(n);
+  if (rk.stages == 3) v2.resize(n + kLinePad);
 #pragma omp parallel for schedule(static)
   for (std::size_t k = 0; k < n; ++k) {
     float v = problem.target[k];
@@ -319,7 +326,7 @@ SolveResult solve_with(const Grid& grid, const S& sys, const ReachabilityProblem
   std::vector<float> last_saved;
   if (converging) last_saved = v0;
   if (saving && time.keep_slices) {
-    result.slices.push_back(v0);
+    result.slices.emplace_back(v0.begin(), v0.begin() + static_cast<std::ptrdiff_t>(n));
     result.slice_times.push_back(0.0);
   }
 
@@ -359,7 +366,7 @@ SolveResult solve_with(const Grid& grid, const S& sys, const ReachabilityProblem
     if (saving && t >= next_save * (1.0 - 1e-12)) {
       next_save += time.save_interval;
       if (time.keep_slices) {
-        result.slices.push_back(v0);
+        result.slices.emplace_back(v0.begin(), v0.begin() + static_cast<std::ptrdiff_t>(n));
         result.slice_times.push_back(t);
       }
       if (converging) {
@@ -374,6 +381,7 @@ SolveResult solve_with(const Grid& grid, const S& sys, const ReachabilityProblem
       }
     }
   }
+  v0.resize(n);
   result.values = std::move(v0);
   result.steps = steps;
   result.time_reached = t;

@@ -5,6 +5,8 @@
 #include <array>
 #include <cmath>
 
+#include "hjarl/hj/inline.hpp"
+
 namespace hjarl::hj {
 
 enum class Objective { minimize, maximize };
@@ -45,23 +47,18 @@ struct InputSet {
     return s;
   }
 
-  // Optimal value of c . u over the set.
-  float optimum(const float* c, Objective o) const {
+  // Optimal value of c . u over the set. Both closed forms are evaluated and one kept: a branch on the
+  // shape would keep the solver's inner loop from vectorising.
+  HJARL_INLINE float optimum(const float* c, Objective o) const {
     const float sign = o == Objective::minimize ? -1.0f : 1.0f;
-    if (shape == Shape::box) {
-      float v = 0.0f;
-      for (int j = 0; j < M; ++j) {
-        const float half = 0.5f * (hi[j] - lo[j]);
-        v += c[j] * center[j] + sign * half * std::fabs(c[j]);
-      }
-      return v;
-    }
-    float dot = 0.0f, norm2 = 0.0f;
+    float box_value = 0.0f, dot = 0.0f, norm2 = 0.0f;
     for (int j = 0; j < M; ++j) {
+      box_value += c[j] * center[j] + sign * 0.5f * (hi[j] - lo[j]) * std::fabs(c[j]);
       dot += c[j] * center[j];
       norm2 += c[j] * c[j];
     }
-    return dot + sign * radius * std::sqrt(norm2);
+    const float ball_value = dot + sign * radius * std::sqrt(norm2);
+    return shape == Shape::box ? box_value : ball_value;
   }
 
   // An optimiser of c . u. Where the optimum is not unique (c_j == 0 in a box, c == 0 in a ball)
@@ -82,15 +79,14 @@ struct InputSet {
   }
 
   // Largest |sum_j a_j (u_j - center_j)| over the set: the spread of a row of a Jacobian times the input.
-  float spread(const float* a) const {
-    if (shape == Shape::box) {
-      float v = 0.0f;
-      for (int j = 0; j < M; ++j) v += 0.5f * (hi[j] - lo[j]) * std::fabs(a[j]);
-      return v;
+  HJARL_INLINE float spread(const float* a) const {
+    float box_value = 0.0f, norm2 = 0.0f;
+    for (int j = 0; j < M; ++j) {
+      box_value += 0.5f * (hi[j] - lo[j]) * std::fabs(a[j]);
+      norm2 += a[j] * a[j];
     }
-    float norm2 = 0.0f;
-    for (int j = 0; j < M; ++j) norm2 += a[j] * a[j];
-    return radius * std::sqrt(norm2);
+    const float ball_value = radius * std::sqrt(norm2);
+    return shape == Shape::box ? box_value : ball_value;
   }
 };
 

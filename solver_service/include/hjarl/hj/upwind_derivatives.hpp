@@ -7,6 +7,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "hjarl/hj/inline.hpp"
+
 namespace hjarl::hj {
 
 enum class SpatialScheme { upwind1, eno2, weno5 };
@@ -15,7 +17,9 @@ struct Upwind1 {
   static constexpr int kGhost = 1;
   template <class At>
   static inline void derivatives(At&& at, float inv_dx, float& dm, float& dp) {
-    const float v_1 = at(-1), v0 = at(0), v1 = at(1);
+    from_values(at(-1), at(0), at(1), inv_dx, dm, dp);
+  }
+  HJARL_INLINE static void from_values(float v_1, float v0, float v1, float inv_dx, float& dm, float& dp) {
     dm = (v0 - v_1) * inv_dx;
     dp = (v1 - v0) * inv_dx;
   }
@@ -24,10 +28,13 @@ struct Upwind1 {
 struct Eno2 {
   static constexpr int kGhost = 2;
   // The smaller-in-magnitude of two second differences (ENO's smoothest-stencil choice).
-  static inline float smaller(float a, float b) { return std::fabs(a) <= std::fabs(b) ? a : b; }
+  HJARL_INLINE static float smaller(float a, float b) { return std::fabs(a) <= std::fabs(b) ? a : b; }
   template <class At>
   static inline void derivatives(At&& at, float inv_dx, float& dm, float& dp) {
-    const float v_2 = at(-2), v_1 = at(-1), v0 = at(0), v1 = at(1), v2 = at(2);
+    from_values(at(-2), at(-1), at(0), at(1), at(2), inv_dx, dm, dp);
+  }
+  HJARL_INLINE static void from_values(float v_2, float v_1, float v0, float v1, float v2, float inv_dx, float& dm,
+                                 float& dp) {
     const float d2m = v0 - 2.0f * v_1 + v_2;  // second differences (times dx^2) at i-1, i, i+1
     const float d2c = v1 - 2.0f * v0 + v_1;
     const float d2p = v2 - 2.0f * v1 + v0;
@@ -39,7 +46,7 @@ struct Eno2 {
 struct Weno5 {
   static constexpr int kGhost = 3;
   // Combines the three third-order ENO candidates from the five one-sided differences a..e.
-  static inline float combine(float a, float b, float c, float d, float e) {
+  HJARL_INLINE static float combine(float a, float b, float c, float d, float e) {
     const float p1 = a / 3.0f - 7.0f * b / 6.0f + 11.0f * c / 6.0f;
     const float p2 = -b / 6.0f + 5.0f * c / 6.0f + d / 3.0f;
     const float p3 = c / 3.0f + 5.0f * d / 6.0f - e / 6.0f;
@@ -56,12 +63,64 @@ struct Weno5 {
   }
   template <class At>
   static inline void derivatives(At&& at, float inv_dx, float& dm, float& dp) {
-    const float v_3 = at(-3), v_2 = at(-2), v_1 = at(-1), v0 = at(0), v1 = at(1), v2 = at(2), v3 = at(3);
+    from_values(at(-3), at(-2), at(-1), at(0), at(1), at(2), at(3), inv_dx, dm, dp);
+  }
+  HJARL_INLINE static void from_values(float v_3, float v_2, float v_1, float v0, float v1, float v2, float v3,
+                                 float inv_dx, float& dm, float& dp) {
     const float d_3 = v_2 - v_3, d_2 = v_1 - v_2, d_1 = v0 - v_1;
     const float d0 = v1 - v0, d1 = v2 - v1, d2 = v3 - v2;
     dm = combine(d_3, d_2, d_1, d0, d1) * inv_dx;
     dp = combine(d2, d1, d0, d_1, d_2) * inv_dx;
   }
 };
+
+// D- and D+ along a whole line: rows[k] points at the stencil's k-th neighbour line (offset k - kGhost)
+// and every line holds n values. The rows are copied into restrict-qualified locals so the loop is a
+// plain element-wise loop that the compiler vectorises.
+template <class Scheme>
+inline void line_derivatives(const float* const* rows, int n, float inv_dx, float* __restrict dm,
+                             float* __restrict dp) {
+  constexpr int W = 2 * Scheme::kGhost + 1;
+  const float* __restrict r[W];
+  for (int k = 0; k < W; ++k) r[k] = rows[k];
+  if constexpr (W == 3) {
+    const float* __restrict a = r[0];
+    const float* __restrict b = r[1];
+    const float* __restrict c = r[2];
+    for (int j = 0; j < n; ++j) {
+      float m, p;
+      Scheme::from_values(a[j], b[j], c[j], inv_dx, m, p);
+      dm[j] = m;
+      dp[j] = p;
+    }
+  } else if constexpr (W == 5) {
+    const float* __restrict a = r[0];
+    const float* __restrict b = r[1];
+    const float* __restrict c = r[2];
+    const float* __restrict d = r[3];
+    const float* __restrict e = r[4];
+    for (int j = 0; j < n; ++j) {
+      float m, p;
+      Scheme::from_values(a[j], b[j], c[j], d[j], e[j], inv_dx, m, p);
+      dm[j] = m;
+      dp[j] = p;
+    }
+  } else {
+    static_assert(W == 7);
+    const float* __restrict a = r[0];
+    const float* __restrict b = r[1];
+    const float* __restrict c = r[2];
+    const float* __restrict d = r[3];
+    const float* __restrict e = r[4];
+    const float* __restrict f = r[5];
+    const float* __restrict g = r[6];
+    for (int j = 0; j < n; ++j) {
+      float m, p;
+      Scheme::from_values(a[j], b[j], c[j], d[j], e[j], f[j], g[j], inv_dx, m, p);
+      dm[j] = m;
+      dp[j] = p;
+    }
+  }
+}
 
 }  // namespace hjarl::hj

@@ -6,6 +6,7 @@
 // Target: the collision cylinder x^2 + y^2 <= R^2.
 #include <cmath>
 
+#include "hjarl/hj/fast_trig.hpp"
 #include "hjarl/hj/input_set.hpp"
 
 namespace hjarl::hj {
@@ -27,10 +28,12 @@ struct Air3d {
       : params(p),
         control_set(InputSet<1>::symmetric_box({static_cast<float>(p.evader_max_turn)})),
         disturbance_set(InputSet<1>::symmetric_box({static_cast<float>(p.pursuer_max_turn)})) {}
-  void dynamics(const float* x, float* f, float* G, float* D) const {
+  HJARL_INLINE void dynamics(const float* x, float* f, float* G, float* D) const {
     const auto va = static_cast<float>(params.evader_speed), vb = static_cast<float>(params.pursuer_speed);
-    f[0] = -va + vb * std::cos(x[2]);
-    f[1] = vb * std::sin(x[2]);
+    float s, c;
+    fast_sincos(x[2], s, c);
+    f[0] = -va + vb * c;
+    f[1] = vb * s;
     f[2] = 0.0f;
     G[0] = x[1];
     G[1] = -x[0];

@@ -17,7 +17,7 @@ struct DoubleIntegrator {
   DoubleIntegrator(double umax, double r)
       : max_acceleration(umax), radius(r), control_set(InputSet<1>::symmetric_box({static_cast<float>(umax)})) {}
 
-  void dynamics(const float* x, float* f, float* G, float*) const {
+  HJARL_INLINE void dynamics(const float* x, float* f, float* G, float*) const {
     f[0] = x[1];
     f[1] = 0.0f;
     G[0] = 0.0f;

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <vector>
 
+#include "hjarl/hj/fast_trig.hpp"
 #include "hjarl/hj/input_set.hpp"
 #include "hjarl/hj/systems/shapes.hpp"
 
@@ -28,10 +29,12 @@ struct Dubins1v0 {
 
   explicit Dubins1v0(const DubinsGameParams& p)
       : params(p), control_set(InputSet<1>::symmetric_box({static_cast<float>(p.attacker_max_turn)})) {}
-  void dynamics(const float* x, float* f, float* G, float*) const {
+  HJARL_INLINE void dynamics(const float* x, float* f, float* G, float*) const {
     const float v = static_cast<float>(params.speed);
-    f[0] = v * std::cos(x[2]);
-    f[1] = v * std::sin(x[2]);
+    float s, c;
+    fast_sincos(x[2], s, c);
+    f[0] = v * c;
+    f[1] = v * s;
     f[2] = 0.0f;
     G[0] = 0.0f;
     G[1] = 0.0f;
@@ -51,13 +54,16 @@ struct Dubins1v1 {
       : params(p),
         control_set(InputSet<1>::symmetric_box({static_cast<float>(p.attacker_max_turn)})),
         disturbance_set(InputSet<1>::symmetric_box({static_cast<float>(p.defender_max_turn)})) {}
-  void dynamics(const float* x, float* f, float* G, float* D) const {
+  HJARL_INLINE void dynamics(const float* x, float* f, float* G, float* D) const {
     const float v = static_cast<float>(params.speed);
-    f[0] = v * std::cos(x[2]);
-    f[1] = v * std::sin(x[2]);
+    float sa, ca, sd, cd;
+    fast_sincos(x[2], sa, ca);
+    fast_sincos(x[5], sd, cd);
+    f[0] = v * ca;
+    f[1] = v * sa;
     f[2] = 0.0f;
-    f[3] = v * std::cos(x[5]);
-    f[4] = v * std::sin(x[5]);
+    f[3] = v * cd;
+    f[4] = v * sd;
     f[5] = 0.0f;
     for (int i = 0; i < 6; ++i) G[i] = D[i] = 0.0f;
     G[2] = 1.0f;

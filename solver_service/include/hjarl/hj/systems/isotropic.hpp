@@ -20,7 +20,7 @@ struct Isotropic {
 
   Isotropic(double a, double r) : speed(a), radius(r), control_set(InputSet<N>::ball(static_cast<float>(a))) {}
 
-  void dynamics(const float*, float* f, float* G, float*) const {
+  HJARL_INLINE void dynamics(const float*, float* f, float* G, float*) const {
     for (int i = 0; i < N; ++i) {
       f[i] = 0.0f;
       for (int j = 0; j < N; ++j) G[i * N + j] = i == j ? 1.0f : 0.0f;

@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 
+#include "hjarl/hj/fast_trig.hpp"
 #include "hjarl/hj/input_set.hpp"
 #include "hjarl/hj/systems/shapes.hpp"
 
@@ -27,9 +28,11 @@ struct Plane4d {
       : params(p),
         control_set(InputSet<2>::box({static_cast<float>(-p.max_turn), static_cast<float>(p.min_acceleration)},
                                      {static_cast<float>(p.max_turn), static_cast<float>(p.max_acceleration)})) {}
-  void dynamics(const float* x, float* f, float* G, float*) const {
-    f[0] = x[3] * std::cos(x[2]);
-    f[1] = x[3] * std::sin(x[2]);
+  HJARL_INLINE void dynamics(const float* x, float* f, float* G, float*) const {
+    float s, c;
+    fast_sincos(x[2], s, c);
+    f[0] = x[3] * c;
+    f[1] = x[3] * s;
     f[2] = 0.0f;
     f[3] = 0.0f;
     for (int k = 0; k < 8; ++k) G[k] = 0.0f;

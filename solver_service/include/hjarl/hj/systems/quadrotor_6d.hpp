@@ -10,6 +10,7 @@
 #include <array>
 #include <cmath>
 
+#include "hjarl/hj/fast_trig.hpp"
 #include "hjarl/hj/input_set.hpp"
 
 namespace hjarl::hj {
@@ -38,9 +39,12 @@ struct Quadrotor6d {
     disturbance_set = InputSet<3>::symmetric_box(d);
   }
 
-  void dynamics(const float* x, float* f, float* G, float* D) const {
+  HJARL_INLINE void dynamics(const float* x, float* f, float* G, float* D) const {
     const float phi = x[0], theta = x[1], p = x[3], q = x[4], r = x[5];
-    const float sphi = std::sin(phi), cphi = std::cos(phi), ctheta = std::cos(theta), ttheta = std::tan(theta);
+    float sphi, cphi, stheta, ctheta;
+    fast_sincos(phi, sphi, cphi);
+    fast_sincos(theta, stheta, ctheta);
+    const float ttheta = stheta / ctheta;
     const auto ixx = static_cast<float>(params.ixx), iyy = static_cast<float>(params.iyy),
                izz = static_cast<float>(params.izz);
     f[0] = p + sphi * ttheta * q + cphi * ttheta * r;
@@ -57,6 +61,53 @@ struct Quadrotor6d {
   }
   double target(const double* x) const {
     return x[0] * x[0] + x[1] * x[1] + x[3] * x[3] + x[4] * x[4] + x[5] * x[5];
+  }
+};
+
+// The same model without the yaw angle: psi appears in no equation but its own and not in l, so the
+// 6D value is constant along psi and equals this 5D value at (phi, theta, p, q, r). quadrotor_6d solves
+// this one and broadcasts it along psi: 15x fewer nodes on a 15^6 grid, the same numbers.
+struct Quadrotor5d {
+  static constexpr int kStateDim = 5, kControlDim = 3, kDisturbanceDim = 3;
+  Quadrotor6d full;
+  InputSet<3> control_set;
+  InputSet<3> disturbance_set;
+  Objective control_objective = Objective::minimize;
+
+  explicit Quadrotor5d(const QuadrotorParams& p)
+      : full(p), control_set(full.control_set), disturbance_set(full.disturbance_set) {}
+
+  HJARL_INLINE void dynamics(const float* x, float* f, float* G, float* D) const {
+    const float x6[6] = {x[0], x[1], 0.0f, x[2], x[3], x[4]};
+    float f6[6], G6[18], D6[18];
+    full.dynamics(x6, f6, G6, D6);
+    constexpr int kFrom[5] = {0, 1, 3, 4, 5};
+    for (int i = 0; i < 5; ++i) {
+      f[i] = f6[kFrom[i]];
+      for (int j = 0; j < 3; ++j) {
+        G[i * 3 + j] = G6[kFrom[i] * 3 + j];
+        D[i * 3 + j] = D6[kFrom[i] * 3 + j];
+      }
+    }
+  }
+  double target(const double* x) const { return x[0] * x[0] + x[1] * x[1] + x[2] * x[2] + x[3] * x[3] + x[4] * x[4]; }
+
+  // Closed forms (the input Jacobians are constant and diagonal on the rates):
+  //   H = p . f(x) + sum_i (dmax_i - umax_i) / I_i |p_rate_i|,  alpha_rate_i = |f_i| + (umax_i + dmax_i) / I_i.
+  HJARL_INLINE float hamiltonian(const float* x, const float* p) const {
+    float f[5], G[15], D[15];
+    dynamics(x, f, G, D);
+    float h = 0.0f;
+    for (int i = 0; i < 5; ++i) h += p[i] * f[i];
+    for (int i = 0; i < 3; ++i) h += (disturbance_set.hi[i] - control_set.hi[i]) * G[(2 + i) * 3 + i] * std::fabs(p[2 + i]);
+    return h;
+  }
+  HJARL_INLINE void dissipation_bounds(const float* x, float* alpha) const {
+    float f[5], G[15], D[15];
+    dynamics(x, f, G, D);
+    alpha[0] = std::fabs(f[0]);
+    alpha[1] = std::fabs(f[1]);
+    for (int i = 0; i < 3; ++i) alpha[2 + i] = std::fabs(f[2 + i]) + (control_set.hi[i] + disturbance_set.hi[i]) * G[(2 + i) * 3 + i];
   }
 };
 

@@ -34,7 +34,7 @@ struct Sig1v1 {
     disturbance_set = p.defender_box ? InputSet<2>::symmetric_box({vd, vd}) : InputSet<2>::ball(vd);
   }
 
-  void dynamics(const float*, float* f, float* G, float* D) const {
+  HJARL_INLINE void dynamics(const float*, float* f, float* G, float* D) const {
     for (int i = 0; i < 4; ++i) f[i] = 0.0f;
     for (int k = 0; k < 8; ++k) G[k] = D[k] = 0.0f;
     G[0 * 2 + 0] = 1.0f;
@@ -42,16 +42,19 @@ struct Sig1v1 {
     D[2 * 2 + 0] = 1.0f;
     D[3 * 2 + 1] = 1.0f;
   }
-  // Closed forms: H = -vA |p_A| + max_{d in D} p_D . d and alpha = (vA, vA, vD, vD).
-  float hamiltonian(const float*, const float* p) const {
-    const float attacker = -control_set.radius * std::sqrt(p[0] * p[0] + p[1] * p[1]);
-    const float defender = params.defender_box ? disturbance_set.hi[0] * (std::fabs(p[2]) + std::fabs(p[3]))
-                                               : disturbance_set.radius * std::sqrt(p[2] * p[2] + p[3] * p[3]);
-    return attacker + defender;
+  // Closed forms: H = -vA |p_A| + max_{d in D} p_D . d and alpha = (vA, vA, vD, vD). Both defender sets
+  // are evaluated and blended with a 0/1 weight: a branch would keep the solver's loop from vectorising.
+  HJARL_INLINE float hamiltonian(const float*, const float* p) const {
+    const float vA = static_cast<float>(params.attacker_speed), vD = static_cast<float>(params.defender_speed);
+    const float box_weight = params.defender_box ? 1.0f : 0.0f;
+    const float attacker = -vA * std::sqrt(p[0] * p[0] + p[1] * p[1]);
+    const float box = vD * (std::fabs(p[2]) + std::fabs(p[3]));
+    const float ball = vD * std::sqrt(p[2] * p[2] + p[3] * p[3]);
+    return attacker + box_weight * box + (1.0f - box_weight) * ball;
   }
-  void dissipation_bounds(const float*, float* alpha) const {
-    alpha[0] = alpha[1] = control_set.radius;
-    alpha[2] = alpha[3] = params.defender_box ? disturbance_set.hi[0] : disturbance_set.radius;
+  HJARL_INLINE void dissipation_bounds(const float*, float* alpha) const {
+    alpha[0] = alpha[1] = static_cast<float>(params.attacker_speed);
+    alpha[2] = alpha[3] = static_cast<float>(params.defender_speed);
   }
   double capture_margin(const double* x) const {  // > 0 inside the capture disc
     return params.capture_radius - std::hypot(x[0] - x[2], x[1] - x[3]);
@@ -72,7 +75,7 @@ struct Sig1v0 {
   explicit Sig1v0(const SigGameParams& p) : params(p) {
     control_set = InputSet<2>::ball(static_cast<float>(p.attacker_speed));
   }
-  void dynamics(const float*, float* f, float* G, float*) const {
+  HJARL_INLINE void dynamics(const float*, float* f, float* G, float*) const {
     f[0] = f[1] = 0.0f;
     G[0] = 1.0f;
     G[1] = 0.0f;
