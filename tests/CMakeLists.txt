@@ -6,8 +6,13 @@ function(hjarl_test_suite name folder)
   target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main GTest::gmock)
   target_compile_definitions(${name} PRIVATE HJARL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     HJARL_BINARY_DIR="${PROJECT_BINARY_DIR}")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  # ctest runs suites side by side (-j): one OpenMP thread per test process keeps the cores from being
+  # oversubscribed, where spinning OpenMP barriers make a solve many times slower. Thread-count
+  # independence has its own test (test_solver_kernels.cpp sets the threads it needs).
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+    PROPERTIES TIMEOUT 600 ENVIRONMENT "OMP_NUM_THREADS=1;OMP_WAIT_POLICY=passive")
 endfunction()
 
 hjarl_test_suite(test_common common hjarl_common)
 hjarl_test_suite(test_hj hj hjarl_hj hjarl_hj_plot)
+add_dependencies(test_hj hjarl-solver)  # the CLI tests run the binary

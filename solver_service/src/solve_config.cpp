@@ -48,6 +48,15 @@ Grid read_grid(const config::Node& node, const SystemModel& system) {
                              std::to_string(points[d]));
     spec.points.push_back(static_cast<int>(points[d]));
   }
+  // Grid refuses more than 2^40 nodes; say what such a grid would need, like the memory-budget check does.
+  long double nodes = 1;
+  for (const int p : spec.points) nodes *= p;
+  if (nodes > static_cast<long double>(Index{1} << 40)) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "%.3Lg nodes: one float32 value array alone needs %.2Lf GiB (at most 2^40 nodes)",
+                  nodes, nodes * sizeof(float) / (1024.0L * 1024.0L * 1024.0L));
+    node.at("points").fail(std::string(buf) + ": coarsen the grid");
+  }
   spec.periodic = system.periodic_dims();
   if (node.has("periodic")) {
     spec.periodic = node.get<std::vector<bool>>("periodic");
@@ -147,7 +156,8 @@ SolveConfig read_solve_config(config::Document& doc) {
       try {
         spec.system = make_system(system_name, params ? &*params : nullptr, level);
       } catch (const std::invalid_argument& e) {
-        entry.at("system").fail(e.what());
+        entry.at(level && std::string_view(e.what()).find("levels") != std::string_view::npos ? "levels" : "system")
+            .fail(e.what());
       }
       spec.level = level;
       spec.grid = read_grid(grid_node, *spec.system);

@@ -35,6 +35,12 @@ class Quadrotor6dModel final : public SystemModel {
   SolveResult solve(const Grid& grid, const ReachabilityProblem& problem, const SolverSettings& settings,
                     const TimeSettings& time,
                     const std::function<void(const SolveProgress&)>& progress) const override {
+    if (grid.ndim() != 6)
+      throw std::invalid_argument("quadrotor_6d: the grid has " + std::to_string(grid.ndim()) + " dimensions, expected 6");
+    if (problem.target.size() != static_cast<std::size_t>(grid.size()))
+      throw std::invalid_argument("quadrotor_6d: target has " + std::to_string(problem.target.size()) +
+                                  " values, the grid has " + std::to_string(grid.size()));
+    if (!problem.avoid.empty()) throw std::invalid_argument("quadrotor_6d: has no avoid set");
     constexpr int kPsi = 2;
     GridSpec full = grid.spec(), spec;
     for (int d = 0; d < 6; ++d) {

@@ -104,6 +104,8 @@ NodeBounds<S> dissipation_over_grid(const Grid& grid, const S& sys) {
 // line's end compute values that are thrown away, so no loop has a scalar remainder. Value arrays carry
 // kLinePad floats of slack at their end so those lanes may read past the last line.
 inline constexpr int kLinePad = 16;
+// Grids with fewer nodes are solved on one thread.
+inline constexpr Index kParallelNodes = 32768;
 inline int padded_length(int n) { return (n + kLinePad - 1) / kLinePad * kLinePad; }
 
 // Per-thread buffers for one grid line.
@@ -160,7 +162,8 @@ class StageKernel {
   float run(const StageIo& io, std::vector<LineWorkspace>& workspaces) const {
     const Index lines = grid_.size() / n_last_;
     float change = 0.0f;
-#pragma omp parallel reduction(max : change)
+    // Small grids stay on one thread: a stage is then shorter than the threads' barrier costs.
+#pragma omp parallel reduction(max : change) if (grid_.size() >= kParallelNodes)
     {
       LineWorkspace& w = workspaces[omp_get_thread_num()];
 #pragma omp for schedule(static)

@@ -1,0 +1,83 @@
+// Value + gradient queries of ValueInterpolator: the rollout workers' hot path.
+//   build/bin/bench_interpolation [--benchmark_filter=...]
+// Random states: every query misses the cache (the worst case). Trajectory: states move a fraction of
+// a cell per query, as a rollout does at 200 Hz (the common case).
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "hjarl/hj/interpolation.hpp"
+
+namespace {
+
+using namespace hjarl::hj;
+
+Grid cube_grid(int dims, int points) {
+  GridSpec spec;
+  for (int d = 0; d < dims; ++d) {
+    spec.lo.push_back(-1.0);
+    spec.hi.push_back(1.0);
+    spec.points.push_back(points);
+  }
+  return Grid(spec);
+}
+
+const ValueInterpolator& interpolator(int dims, int points) {
+  static std::vector<std::pair<std::pair<int, int>, ValueInterpolator>> cache;
+  for (auto& [key, interp] : cache)
+    if (key == std::make_pair(dims, points)) return interp;
+  const Grid grid = cube_grid(dims, points);
+  const auto values = sample(grid, [&](const double* x) {
+    double s = 0;
+    for (int d = 0; d < dims; ++d) s += std::sin(2.0 * x[d] + d);
+    return s;
+  });
+  cache.emplace_back(std::make_pair(dims, points), ValueInterpolator(grid, values));
+  return cache.back().second;
+}
+
+std::vector<double> states(int dims, int count, bool trajectory) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0), step(-0.002, 0.002);
+  std::vector<double> out(static_cast<std::size_t>(count) * dims);
+  for (int i = 0; i < count; ++i)
+    for (int d = 0; d < dims; ++d) {
+      double& x = out[static_cast<std::size_t>(i) * dims + d];
+      x = (trajectory && i > 0) ? std::clamp(out[static_cast<std::size_t>(i - 1) * dims + d] + step(rng), -1.0, 1.0)
+                                : u(rng);
+    }
+  return out;
+}
+
+void BM_ValueAndGradient(benchmark::State& state) {
+  const int dims = static_cast<int>(state.range(0)), points = static_cast<int>(state.range(1));
+  const bool trajectory = state.range(2) != 0;
+  const auto& interp = interpolator(dims, points);
+  constexpr int kCount = 1 << 16;
+  const auto xs = states(dims, kCount, trajectory);
+  int i = 0;
+  for (auto _ : state) {
+    const auto r = interp.evaluate(&xs[static_cast<std::size_t>(i) * dims]);
+    benchmark::DoNotOptimize(r);
+    i = (i + 1) & (kCount - 1);
+  }
+  state.SetItemsProcessed(state.iterations());
+  state.SetLabel(std::string(trajectory ? "trajectory" : "random") + ", table " +
+                 std::to_string(interp.bytes() >> 20) + " MiB");
+}
+
+}  // namespace
+
+// {dims, points per dim, trajectory?}: the SIG 1v1 (45^4), SIG 1v0 (100^2), Dubins 1v0 (~100^3), quadrotor (15^6).
+BENCHMARK(BM_ValueAndGradient)
+    ->Args({4, 45, 0})
+    ->Args({4, 45, 1})
+    ->Args({2, 100, 0})
+    ->Args({3, 100, 0})
+    ->Args({6, 15, 0})
+    ->Args({6, 15, 1});
+
+BENCHMARK_MAIN();
