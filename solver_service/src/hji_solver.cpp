@@ -24,6 +24,8 @@ void validate(const SolverSettings& settings, const TimeSettings& time) {
     throw std::invalid_argument("solver: save_interval must be >= 0, got " + std::to_string(time.save_interval));
   if (!(time.convergence_tolerance >= 0.0))
     throw std::invalid_argument("solver: convergence_tolerance must be >= 0");
+  if (!(time.max_step >= 0.0) || !std::isfinite(time.max_step))
+    throw std::invalid_argument("solver: max_step must be >= 0, got " + std::to_string(time.max_step));
   if (time.convergence_tolerance > 0.0 && time.save_interval <= 0.0)
     throw std::invalid_argument("solver: convergence_tolerance needs a save_interval (the interval it is checked over)");
 }

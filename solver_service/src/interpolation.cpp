@@ -1,6 +1,10 @@
 #include "hjarl/hj/interpolation.hpp"
 
+#include <sys/mman.h>
+
 #include <cmath>
+#include <cstdlib>
+#include <new>
 #include <stdexcept>
 #include <string>
 
@@ -30,16 +34,32 @@ std::vector<std::vector<float>> gradient_grids(const Grid& grid, const std::vect
   return out;
 }
 
+namespace {
+
+// 2 MiB-aligned memory, advised onto huge pages (best effort: without them it is ordinary memory).
+std::shared_ptr<float[]> allocate_table(std::size_t count) {
+  constexpr std::size_t kHugePage = std::size_t{2} << 20;
+  const std::size_t bytes = (count * sizeof(float) + kHugePage - 1) / kHugePage * kHugePage;
+  void* p = std::aligned_alloc(kHugePage, bytes);
+  if (!p) throw std::bad_alloc();
+  madvise(p, bytes, MADV_HUGEPAGE);
+  return std::shared_ptr<float[]>(static_cast<float*>(p), [](float* q) { std::free(q); });
+}
+
+}  // namespace
+
 ValueInterpolator::ValueInterpolator(const Grid& grid, const std::vector<float>& values) : grid_(grid) {
   const auto grads = gradient_grids(grid, values);
   const int nd = grid.ndim();
-  table_.resize(values.size() * static_cast<std::size_t>(nd + 1));
+  table_size_ = values.size() * static_cast<std::size_t>(nd + 1);
+  auto table = allocate_table(table_size_);
 #pragma omp parallel for schedule(static)
   for (Index k = 0; k < grid.size(); ++k) {
-    float* node = &table_[static_cast<std::size_t>(k) * (nd + 1)];
+    float* node = &table[static_cast<std::size_t>(k) * (nd + 1)];
     node[0] = values[k];
     for (int d = 0; d < nd; ++d) node[1 + d] = grads[d][k];
   }
+  table_ = std::move(table);
 }
 
 template <int N>

@@ -82,6 +82,9 @@ SolverSettings read_solver(const std::optional<config::Node>& node) {
   if (node->has("dissipation"))
     s.dissipation = dissipation_from_string(node->get_enum("dissipation", {"global", "local"}));
   s.cfl = node->get_in_range("cfl", 1e-3, 1.0, s.cfl);
+  if (node->has("boundary"))
+    s.boundary = boundary_choice_from_string(
+        node->get_enum("boundary", {"automatic", "extrapolate_away_from_zero", "constant"}));
   node->finish();
   return s;
 }

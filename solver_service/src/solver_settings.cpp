@@ -60,11 +60,37 @@ Dissipation dissipation_from_string(std::string_view s) {
   throw std::invalid_argument("unknown dissipation \"" + std::string(s) + "\" (expected global or local)");
 }
 
+BoundaryCondition SolverSettings::boundary_for(ProblemMode mode) const {
+  switch (boundary) {
+    case BoundaryChoice::constant: return BoundaryCondition::constant;
+    case BoundaryChoice::extrapolate_away_from_zero: return BoundaryCondition::extrapolate_away_from_zero;
+    case BoundaryChoice::automatic: break;
+  }
+  return mode == ProblemMode::max_over_time ? BoundaryCondition::constant
+                                            : BoundaryCondition::extrapolate_away_from_zero;
+}
+
+std::string to_string(BoundaryChoice b) {
+  switch (b) {
+    case BoundaryChoice::automatic: return "automatic";
+    case BoundaryChoice::extrapolate_away_from_zero: return "extrapolate_away_from_zero";
+    case BoundaryChoice::constant: return "constant";
+  }
+  return "?";
+}
+BoundaryChoice boundary_choice_from_string(std::string_view s) {
+  for (auto v : {BoundaryChoice::automatic, BoundaryChoice::extrapolate_away_from_zero, BoundaryChoice::constant})
+    if (to_string(v) == s) return v;
+  throw std::invalid_argument("unknown boundary \"" + std::string(s) +
+                              "\" (expected automatic, extrapolate_away_from_zero or constant)");
+}
+
 nlohmann::json to_json(const SolverSettings& s) {
   return {{"spatial_scheme", to_string(s.spatial_scheme)},
           {"time_integrator", to_string(s.time_integrator)},
           {"dissipation", to_string(s.dissipation)},
-          {"cfl", s.cfl}};
+          {"cfl", s.cfl},
+          {"boundary", to_string(s.boundary)}};
 }
 
 }  // namespace hjarl::hj

@@ -4,12 +4,14 @@
 #include <gtest/gtest.h>
 #include <omp.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
 #include "hjarl/hj/fast_trig.hpp"
 #include "hjarl/hj/hji_solver.hpp"
 #include "hjarl/hj/systems/air3d.hpp"
+#include "hjarl/hj/systems/quadrotor_6d.hpp"
 #include "hjarl/hj/systems/sig_game.hpp"
 
 namespace hjarl::hj {
@@ -133,6 +135,28 @@ TEST(SolverKernels, OneEulerStepEqualsTheNodewiseNumericalHamiltonian) {
         worst = std::max(worst, std::fabs(expected - result.values[grid.flat(node)]));
       }
   EXPECT_LT(worst, 2e-5);
+}
+
+// A max-over-time value can never exceed the largest cost on the grid when the ghosts cannot add any
+// (maximum principle of a monotone scheme). Under extrapolated ghosts the quadrotor's value grew without
+// bound (7e3 against a largest cost of 33 after 0.4 s at level 1 on 15^5): the automatic boundary avoids that.
+TEST(SolverKernels, MaxOverTimeValueStaysBelowTheLargestCost) {
+  const double a = 75.0 * M_PI / 180.0, w = M_PI;
+  const Grid grid(GridSpec{{-a, -a, -w, -w, -w}, {a, a, w, w, w}, {7, 7, 7, 7, 7}, {}});
+  QuadrotorParams params;
+  params.level = 1.0;
+  const Quadrotor5d sys(params);
+  ReachabilityProblem problem;
+  problem.mode = ProblemMode::max_over_time;
+  problem.target = sample(grid, [&](const double* x) { return sys.target(x); });
+  const float largest = *std::max_element(problem.target.begin(), problem.target.end());
+  TimeSettings time;
+  time.horizon = 0.3;
+  SolverSettings settings;  // boundary: automatic -> constant for max_over_time
+  const auto r = solve(grid, sys, problem, settings, time);
+  const float top = *std::max_element(r.values.begin(), r.values.end());
+  EXPECT_LE(top, largest * (1.0f + 1e-5f));
+  for (std::size_t k = 0; k < r.values.size(); ++k) ASSERT_GE(r.values[k], problem.target[k]) << "V >= l, node " << k;
 }
 
 }  // namespace

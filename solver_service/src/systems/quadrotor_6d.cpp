@@ -60,7 +60,18 @@ class Quadrotor6dModel final : public SystemModel {
       const Index outer = k / inner, rest = k % inner;
       reduced.target[k] = problem.target[outer * psi_points * inner + rest];
     }
-    auto result = hj::solve(small, reduced_, reduced, settings, time, progress);
+    // The reduced solve takes the full grid's CFL step (psi' counts in it), so it performs exactly the
+    // arithmetic of the 6D solve: p_psi is zero everywhere and adds exact zeros.
+    TimeSettings same_steps = time;
+    const auto bounds = detail::dissipation_over_grid(grid, full_.system());
+    double rate = bounds.cfl_rate;
+    if (settings.dissipation == Dissipation::global) {
+      rate = 0.0;
+      for (int d = 0; d < 6; ++d) rate += bounds.alpha_max[d] / grid.spacing(d);
+    }
+    const double full_step = settings.cfl / rate;
+    same_steps.max_step = time.max_step > 0.0 ? std::min(time.max_step, full_step) : full_step;
+    auto result = hj::solve(small, reduced_, reduced, settings, same_steps, progress);
     auto broadcast = [&](const std::vector<float>& v) {
       std::vector<float> out(static_cast<std::size_t>(grid.size()));
 #pragma omp parallel for schedule(static)

@@ -132,8 +132,10 @@ class StageKernel {
   static constexpr int N = S::kStateDim;
   static constexpr int G = Scheme::kGhost;
 
-  StageKernel(const Grid& grid, const S& sys, const ReachabilityProblem& problem, const NodeBounds<S>& bounds)
-      : grid_(grid), sys_(sys), problem_(problem), n_last_(grid.points(N - 1)), n_pad_(padded_length(n_last_)) {
+  StageKernel(const Grid& grid, const S& sys, const ReachabilityProblem& problem, const NodeBounds<S>& bounds,
+              BoundaryCondition boundary)
+      : grid_(grid), sys_(sys), problem_(problem), boundary_(boundary), n_last_(grid.points(N - 1)),
+        n_pad_(padded_length(n_last_)) {
     for (int d = 0; d < N; ++d) {
       inv_dx_[d] = static_cast<float>(1.0 / grid.spacing(d));
       alpha_global_[d] = bounds.alpha_max[d];
@@ -188,8 +190,8 @@ class StageKernel {
           pad[G - k] = V[base + n_last_ - k];
           pad[G + n_last_ - 1 + k] = V[base + k - 1];
         } else {
-          pad[G - k] = extrapolate_away_from_zero(pad[G], pad[G + 1], k);
-          pad[G + n_last_ - 1 + k] = extrapolate_away_from_zero(pad[G + n_last_ - 1], pad[G + n_last_ - 2], k);
+          pad[G - k] = ghost_value(boundary_, pad[G], pad[G + 1], k);
+          pad[G + n_last_ - 1 + k] = ghost_value(boundary_, pad[G + n_last_ - 1], pad[G + n_last_ - 2], k);
         }
       }
       float* dm = &w.dm[static_cast<std::size_t>(N - 1) * n_pad_];
@@ -218,7 +220,11 @@ class StageKernel {
           const float* e = V + base + (edge - m[d]) * stride;
           const float* in = V + base + (inner - m[d]) * stride;
           float* ghost = &w.ghosts[static_cast<std::size_t>(k + G - (k > 0 ? 1 : 0)) * n_pad_];
-          for (int j = 0; j < n_pad_; ++j) ghost[j] = extrapolate_away_from_zero(e[j], in[j], distance);
+          if (boundary_ == BoundaryCondition::constant) {
+            for (int j = 0; j < n_pad_; ++j) ghost[j] = e[j];
+          } else {
+            for (int j = 0; j < n_pad_; ++j) ghost[j] = extrapolate_away_from_zero(e[j], in[j], distance);
+          }
           rows[k + G] = ghost;
         }
       }
@@ -288,6 +294,7 @@ class StageKernel {
   const Grid& grid_;
   const S& sys_;
   const ReachabilityProblem& problem_;
+  const BoundaryCondition boundary_;
   const int n_last_;
   const int n_pad_;
   float inv_dx_[N];
@@ -301,14 +308,14 @@ SolveResult solve_with(const Grid& grid, const S& sys, const ReachabilityProblem
   using Clock = std::chrono::steady_clock;
   const auto start = Clock::now();
   const auto bounds = dissipation_over_grid(grid, sys);
-  const StageKernel<S, Scheme, kLocal> kernel(grid, sys, problem, bounds);
+  const StageKernel<S, Scheme, kLocal> kernel(grid, sys, problem, bounds, settings.boundary_for(problem.mode));
   double rate = bounds.cfl_rate;
   if (!kLocal) {
     rate = 0.0;
     for (int d = 0; d < S::kStateDim; ++d) rate += bounds.alpha_max[d] / grid.spacing(d);
   }
   if (!(rate > 0.0)) throw std::invalid_argument("solver: the dynamics are zero everywhere on the grid");
-  const double dt_cfl = settings.cfl / rate;
+  const double dt_cfl = time.max_step > 0.0 ? std::min(settings.cfl / rate, time.max_step) : settings.cfl / rate;
 
   const std::size_t n = static_cast<std::size_t>(grid.size());
   SolveResult result;

@@ -10,6 +10,7 @@
 // (`in_bounds == false`) so callers can count them; periodic dimensions wrap.
 // evaluate() allocates nothing and is safe to call from many threads at once.
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "hjarl/hj/grid.hpp"
@@ -38,14 +39,17 @@ class ValueInterpolator {
   std::int64_t evaluate_batch(const double* states, std::int64_t count, float* value, float* gradient) const;
 
   // Memory of the table (value and gradient per node).
-  std::uint64_t bytes() const { return table_.size() * sizeof(float); }
+  std::uint64_t bytes() const { return table_size_ * sizeof(float); }
 
  private:
   template <int N>
   InterpolatedValue evaluate_n(const double* x) const;
 
   Grid grid_;
-  std::vector<float> table_;  // node-major: value, dV/dx_0, ..., dV/dx_{N-1}
+  // Node-major: value, dV/dx_0, ..., dV/dx_{N-1}. Immutable once built, so copies share it. Large tables
+  // sit on transparent huge pages: random queries then miss the TLB far less often.
+  std::shared_ptr<const float[]> table_;
+  std::size_t table_size_ = 0;
 };
 
 // Spatial gradient grids by central differences (what the interpolator stores), one per dimension.

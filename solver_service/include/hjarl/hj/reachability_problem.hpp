@@ -30,6 +30,7 @@ struct TimeSettings {
   double save_interval = 0.0;        // > 0: keep a slice at every multiple of it (and at tau = 0)
   bool keep_slices = false;          // store the slices in the result
   double convergence_tolerance = 0;  // > 0: stop once max |V(t_k) - V(t_{k-1})| over a save interval < it
+  double max_step = 0;               // > 0: upper bound on the time step (the CFL step otherwise)
 };
 
 }  // namespace hjarl::hj
