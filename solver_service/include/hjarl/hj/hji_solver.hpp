@@ -13,6 +13,7 @@
 #include <functional>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include <omp.h>
@@ -20,6 +21,7 @@
 #include "hjarl/hj/boundary_conditions.hpp"
 #include "hjarl/hj/grid.hpp"
 #include "hjarl/hj/hamiltonian.hpp"
+#include "hjarl/hj/inline.hpp"
 #include "hjarl/hj/reachability_problem.hpp"
 #include "hjarl/hj/solver_settings.hpp"
 #include "hjarl/hj/tvd_runge_kutta.hpp"
@@ -247,6 +249,17 @@ class StageKernel {
 
   template <ProblemMode kMode, bool kAvoid = false>
   float finish_line(const StageIo& io, Index base, const int* m, LineWorkspace& w) const {
+    if constexpr (std::is_trivially_copyable_v<S>) {
+      // A local copy of the system: its parameters are then provably loop-invariant and the loop vectorises.
+      const S local = sys_;
+      return finish_line_with<kMode, kAvoid>(local, io, base, m, w);
+    } else {
+      return finish_line_with<kMode, kAvoid>(sys_, io, base, m, w);
+    }
+  }
+
+  template <ProblemMode kMode, bool kAvoid>
+  HJARL_INLINE float finish_line_with(const S& sys, const StageIo& io, Index base, const int* m, LineWorkspace& w) const {
     float x[N];
     for (int d = 0; d < N - 1; ++d) x[d] = static_cast<float>(grid_.coordinate(d, m[d]));
     const float* __restrict l = problem_.target.data() + base;
@@ -265,11 +278,11 @@ class StageKernel {
       xj[N - 1] = coord[j];
       for (int d = 0; d < N; ++d) p[d] = 0.5f * (dm[d * n + j] + dp[d * n + j]);
       if constexpr (kLocal) {
-        dissipation_bounds(sys_, xj, alpha);
+        dissipation_bounds(sys, xj, alpha);
       } else {
         for (int d = 0; d < N; ++d) alpha[d] = alpha_global_[d];
       }
-      float r = hamiltonian(sys_, xj, p);
+      float r = hamiltonian(sys, xj, p);
       for (int d = 0; d < N; ++d) r += 0.5f * alpha[d] * (dp[d * n + j] - dm[d * n + j]);
       if constexpr (kMode == ProblemMode::brt) r = std::min(r, 0.0f);
       rate[j] = r;

@@ -39,7 +39,9 @@ struct Quadrotor6d {
     disturbance_set = InputSet<3>::symmetric_box(d);
   }
 
-  HJARL_INLINE void dynamics(const float* x, float* f, float* G, float* D) const {
+  // The drift alone: the closed forms below need no Jacobian arrays (whose zero-filling GCC turns into a
+  // memset call that stops the solver's loop from vectorising).
+  HJARL_INLINE void drift(const float* x, float* f) const {
     const float phi = x[0], theta = x[1], p = x[3], q = x[4], r = x[5];
     float sphi, cphi, stheta, ctheta;
     fast_sincos(phi, sphi, cphi);
@@ -53,10 +55,15 @@ struct Quadrotor6d {
     f[3] = (iyy - izz) * q * r / ixx;
     f[4] = (izz - ixx) * p * r / iyy;
     f[5] = (ixx - iyy) * p * q / izz;
+  }
+  // 1 / I_i: the input Jacobians' only non-zero entries, on the rates' rows.
+  HJARL_INLINE float inverse_inertia(int i) const {
+    return 1.0f / static_cast<float>(i == 0 ? params.ixx : (i == 1 ? params.iyy : params.izz));
+  }
+  HJARL_INLINE void dynamics(const float* x, float* f, float* G, float* D) const {
+    drift(x, f);
     for (int k = 0; k < 18; ++k) G[k] = 0.0f;
-    G[3 * 3 + 0] = 1.0f / ixx;
-    G[4 * 3 + 1] = 1.0f / iyy;
-    G[5 * 3 + 2] = 1.0f / izz;
+    for (int i = 0; i < 3; ++i) G[(3 + i) * 3 + i] = inverse_inertia(i);
     for (int k = 0; k < 18; ++k) D[k] = G[k];
   }
   double target(const double* x) const {
@@ -77,37 +84,42 @@ struct Quadrotor5d {
   explicit Quadrotor5d(const QuadrotorParams& p)
       : full(p), control_set(full.control_set), disturbance_set(full.disturbance_set) {}
 
-  HJARL_INLINE void dynamics(const float* x, float* f, float* G, float* D) const {
+  HJARL_INLINE void drift(const float* x, float* f) const {
     const float x6[6] = {x[0], x[1], 0.0f, x[2], x[3], x[4]};
-    float f6[6], G6[18], D6[18];
-    full.dynamics(x6, f6, G6, D6);
-    constexpr int kFrom[5] = {0, 1, 3, 4, 5};
-    for (int i = 0; i < 5; ++i) {
-      f[i] = f6[kFrom[i]];
-      for (int j = 0; j < 3; ++j) {
-        G[i * 3 + j] = G6[kFrom[i] * 3 + j];
-        D[i * 3 + j] = D6[kFrom[i] * 3 + j];
-      }
-    }
+    float f6[6];
+    full.drift(x6, f6);
+    f[0] = f6[0];
+    f[1] = f6[1];
+    f[2] = f6[3];
+    f[3] = f6[4];
+    f[4] = f6[5];
+  }
+  HJARL_INLINE void dynamics(const float* x, float* f, float* G, float* D) const {
+    drift(x, f);
+    for (int k = 0; k < 15; ++k) G[k] = 0.0f;
+    for (int i = 0; i < 3; ++i) G[(2 + i) * 3 + i] = full.inverse_inertia(i);
+    for (int k = 0; k < 15; ++k) D[k] = G[k];
   }
   double target(const double* x) const { return x[0] * x[0] + x[1] * x[1] + x[2] * x[2] + x[3] * x[3] + x[4] * x[4]; }
 
   // Closed forms (the input Jacobians are constant and diagonal on the rates):
   //   H = p . f(x) + sum_i (dmax_i - umax_i) / I_i |p_rate_i|,  alpha_rate_i = |f_i| + (umax_i + dmax_i) / I_i.
   HJARL_INLINE float hamiltonian(const float* x, const float* p) const {
-    float f[5], G[15], D[15];
-    dynamics(x, f, G, D);
+    float f[5];
+    drift(x, f);
     float h = 0.0f;
     for (int i = 0; i < 5; ++i) h += p[i] * f[i];
-    for (int i = 0; i < 3; ++i) h += (disturbance_set.hi[i] - control_set.hi[i]) * G[(2 + i) * 3 + i] * std::fabs(p[2 + i]);
+    for (int i = 0; i < 3; ++i)
+      h += (disturbance_set.hi[i] - control_set.hi[i]) * full.inverse_inertia(i) * std::fabs(p[2 + i]);
     return h;
   }
   HJARL_INLINE void dissipation_bounds(const float* x, float* alpha) const {
-    float f[5], G[15], D[15];
-    dynamics(x, f, G, D);
+    float f[5];
+    drift(x, f);
     alpha[0] = std::fabs(f[0]);
     alpha[1] = std::fabs(f[1]);
-    for (int i = 0; i < 3; ++i) alpha[2 + i] = std::fabs(f[2 + i]) + (control_set.hi[i] + disturbance_set.hi[i]) * G[(2 + i) * 3 + i];
+    for (int i = 0; i < 3; ++i)
+      alpha[2 + i] = std::fabs(f[2 + i]) + (control_set.hi[i] + disturbance_set.hi[i]) * full.inverse_inertia(i);
   }
 };
 
