@@ -21,7 +21,10 @@ set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 
 add_library(hjarl_options INTERFACE)
 target_compile_options(hjarl_options INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wno-unused-parameter
-  $<$<CONFIG:Release>:-O3> -fno-math-errno)
+  $<$<CONFIG:Release>:-O3> -fno-math-errno
+  # The solver's Hamiltonian loop reads 2N derivative rows: for N = 5 GCC's default limit of 10 run-time
+  # alias checks makes it give up vectorising that loop (1.3x on the quadrotor).
+  $<$<CXX_COMPILER_ID:GNU>:--param=vect-max-version-for-alias-checks=64>)
 if(HJARL_NATIVE)
   target_compile_options(hjarl_options INTERFACE -march=native)
 endif()

@@ -29,7 +29,15 @@ struct Quadrotor6d {
   InputSet<3> disturbance_set;
   Objective control_objective = Objective::minimize;
 
+  // Float copies of the parameters the inner loop reads (double -> float conversions there stop it vectorising).
+  float inertia[3] = {};
+  float inverse_inertia_[3] = {};
+
   explicit Quadrotor6d(const QuadrotorParams& p) : params(p) {
+    inertia[0] = static_cast<float>(p.ixx);
+    inertia[1] = static_cast<float>(p.iyy);
+    inertia[2] = static_cast<float>(p.izz);
+    for (int i = 0; i < 3; ++i) inverse_inertia_[i] = 1.0f / inertia[i];
     std::array<float, 3> u{}, d{};
     for (int i = 0; i < 3; ++i) {
       u[i] = static_cast<float>(p.torque_bound[i]);
@@ -47,8 +55,7 @@ struct Quadrotor6d {
     fast_sincos(phi, sphi, cphi);
     fast_sincos(theta, stheta, ctheta);
     const float ttheta = stheta / ctheta;
-    const auto ixx = static_cast<float>(params.ixx), iyy = static_cast<float>(params.iyy),
-               izz = static_cast<float>(params.izz);
+    const float ixx = inertia[0], iyy = inertia[1], izz = inertia[2];
     f[0] = p + sphi * ttheta * q + cphi * ttheta * r;
     f[1] = cphi * q - sphi * r;
     f[2] = (sphi * q + cphi * r) / ctheta;
@@ -57,9 +64,7 @@ struct Quadrotor6d {
     f[5] = (ixx - iyy) * p * q / izz;
   }
   // 1 / I_i: the input Jacobians' only non-zero entries, on the rates' rows.
-  HJARL_INLINE float inverse_inertia(int i) const {
-    return 1.0f / static_cast<float>(i == 0 ? params.ixx : (i == 1 ? params.iyy : params.izz));
-  }
+  HJARL_INLINE float inverse_inertia(int i) const { return inverse_inertia_[i]; }
   HJARL_INLINE void dynamics(const float* x, float* f, float* G, float* D) const {
     drift(x, f);
     for (int k = 0; k < 18; ++k) G[k] = 0.0f;
