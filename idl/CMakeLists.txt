@@ -1,1 +1,35 @@
-# Built in a later stage (see ../ARCHITECTURE in shared/ and the open issues).
+# hjarl_msgs: every wire type, generated at build time by fastddsgen (no generated code is committed).
+# -typeros2 gives ROS 2's type names (geometry_msgs::msg::dds_::Twist_), so plain DDS peers and ROS 2 robots
+# match; -cs keeps the IDL's case. Type names must be
+# unique across packages (the included types are regenerated beside each file; only each file's own are compiled).
+find_package(fastcdr REQUIRED)
+find_package(fastrtps REQUIRED)
+find_program(FASTDDSGEN fastddsgen REQUIRED)
+
+file(GLOB_RECURSE HJARL_IDL_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/ros2/*.idl)
+set(generated_dir ${CMAKE_CURRENT_BINARY_DIR}/generated)
+set(generated_sources)
+# One fastddsgen run per file, into generated/<package>/msg/: its headers include their dependencies either
+# by bare name (same folder) or by package path (from generated/), and both resolve.
+foreach(idl ${HJARL_IDL_FILES})
+  get_filename_component(type ${idl} NAME_WE)
+  file(RELATIVE_PATH rel ${CMAKE_CURRENT_SOURCE_DIR}/ros2 ${idl})
+  get_filename_component(rel_dir ${rel} DIRECTORY)
+  set(out ${generated_dir}/${rel_dir})
+  set(outputs ${out}/${type}.cxx ${out}/${type}PubSubTypes.cxx ${out}/${type}.h ${out}/${type}PubSubTypes.h)
+  add_custom_command(
+    OUTPUT ${outputs}
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${out}
+    COMMAND ${FASTDDSGEN} -typeros2 -cs -replace -d ${out} -I ${CMAKE_CURRENT_SOURCE_DIR}/ros2 ${idl}
+    DEPENDS ${HJARL_IDL_FILES}
+    COMMENT "fastddsgen ${rel}"
+    VERBATIM)
+  list(APPEND generated_sources ${out}/${type}.cxx ${out}/${type}PubSubTypes.cxx)
+endforeach()
+
+add_library(hjarl_msgs STATIC ${generated_sources})
+target_include_directories(hjarl_msgs SYSTEM PUBLIC ${generated_dir})
+target_link_libraries(hjarl_msgs PUBLIC fastcdr fastrtps)
+# Generated code: not ours to warn about.
+target_compile_options(hjarl_msgs PRIVATE -w)
+set_target_properties(hjarl_msgs PROPERTIES POSITION_INDEPENDENT_CODE ON)
