@@ -220,13 +220,13 @@ class StageKernel {
           const int inner = i < 0 ? 1 : n - 2;
           const int distance = i < 0 ? -i : i - (n - 1);
           const float* e = V + base + (edge - m[d]) * stride;
+          if (boundary_ == BoundaryCondition::constant) {
+            rows[k + G] = e;  // the ghost line is the edge line itself
+            continue;
+          }
           const float* in = V + base + (inner - m[d]) * stride;
           float* ghost = &w.ghosts[static_cast<std::size_t>(k + G - (k > 0 ? 1 : 0)) * n_pad_];
-          if (boundary_ == BoundaryCondition::constant) {
-            for (int j = 0; j < n_pad_; ++j) ghost[j] = e[j];
-          } else {
-            for (int j = 0; j < n_pad_; ++j) ghost[j] = extrapolate_away_from_zero(e[j], in[j], distance);
-          }
+          for (int j = 0; j < n_pad_; ++j) ghost[j] = extrapolate_away_from_zero(e[j], in[j], distance);
           rows[k + G] = ghost;
         }
       }
