@@ -6,21 +6,27 @@ find_package(fastcdr REQUIRED)
 find_package(fastrtps REQUIRED)
 find_program(FASTDDSGEN fastddsgen REQUIRED)
 
-file(GLOB_RECURSE HJARL_IDL_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/ros2/*.idl)
+# ros2/: ROS 2's own types with their real layouts; hjarl/: the project's types (module hjarl::msg).
+file(GLOB_RECURSE HJARL_IDL_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/ros2/*.idl
+  ${CMAKE_CURRENT_SOURCE_DIR}/hjarl/*.idl)
 set(generated_dir ${CMAKE_CURRENT_BINARY_DIR}/generated)
 set(generated_sources)
 # One fastddsgen run per file, into generated/<package>/msg/: its headers include their dependencies either
 # by bare name (same folder) or by package path (from generated/), and both resolve.
 foreach(idl ${HJARL_IDL_FILES})
   get_filename_component(type ${idl} NAME_WE)
-  file(RELATIVE_PATH rel ${CMAKE_CURRENT_SOURCE_DIR}/ros2 ${idl})
+  file(RELATIVE_PATH rel ${CMAKE_CURRENT_SOURCE_DIR} ${idl})   # ros2/geometry_msgs/msg/Twist.idl
+  string(FIND ${rel} "/" slash)                                # drop the root folder:
+  math(EXPR after "${slash} + 1")
+  string(SUBSTRING ${rel} ${after} -1 rel)                     # geometry_msgs/msg/Twist.idl
   get_filename_component(rel_dir ${rel} DIRECTORY)
   set(out ${generated_dir}/${rel_dir})
   set(outputs ${out}/${type}.cxx ${out}/${type}PubSubTypes.cxx ${out}/${type}.h ${out}/${type}PubSubTypes.h)
   add_custom_command(
     OUTPUT ${outputs}
     COMMAND ${CMAKE_COMMAND} -E make_directory ${out}
-    COMMAND ${FASTDDSGEN} -typeros2 -cs -replace -d ${out} -I ${CMAKE_CURRENT_SOURCE_DIR}/ros2 ${idl}
+    COMMAND ${FASTDDSGEN} -typeros2 -cs -replace -d ${out} -I ${CMAKE_CURRENT_SOURCE_DIR}/ros2
+            -I ${CMAKE_CURRENT_SOURCE_DIR}/hjarl ${idl}
     DEPENDS ${HJARL_IDL_FILES}
     COMMENT "fastddsgen ${rel}"
     VERBATIM)
