@@ -11,8 +11,12 @@ file(GLOB_RECURSE HJARL_IDL_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/
   ${CMAKE_CURRENT_SOURCE_DIR}/hjarl/*.idl)
 set(generated_dir ${CMAKE_CURRENT_BINARY_DIR}/generated)
 set(generated_sources)
+set(generated_outputs)
+set(generate_commands)
 # One fastddsgen run per file, into generated/<package>/msg/: its headers include their dependencies either
-# by bare name (same folder) or by package path (from generated/), and both resolve.
+# by bare name (same folder) or by package path (from generated/), and both resolve. The runs go one after
+# another in a single build step: fastddsgen rewrites the included types beside each file and preprocesses
+# through temporary files, so two runs at once corrupt each other's output.
 foreach(idl ${HJARL_IDL_FILES})
   get_filename_component(type ${idl} NAME_WE)
   file(RELATIVE_PATH rel ${CMAKE_CURRENT_SOURCE_DIR} ${idl})   # ros2/geometry_msgs/msg/Twist.idl
@@ -21,17 +25,20 @@ foreach(idl ${HJARL_IDL_FILES})
   string(SUBSTRING ${rel} ${after} -1 rel)                     # geometry_msgs/msg/Twist.idl
   get_filename_component(rel_dir ${rel} DIRECTORY)
   set(out ${generated_dir}/${rel_dir})
-  set(outputs ${out}/${type}.cxx ${out}/${type}PubSubTypes.cxx ${out}/${type}.h ${out}/${type}PubSubTypes.h)
-  add_custom_command(
-    OUTPUT ${outputs}
-    COMMAND ${CMAKE_COMMAND} -E make_directory ${out}
-    COMMAND ${FASTDDSGEN} -typeros2 -cs -replace -d ${out} -I ${CMAKE_CURRENT_SOURCE_DIR}/ros2
-            -I ${CMAKE_CURRENT_SOURCE_DIR}/hjarl ${idl}
-    DEPENDS ${HJARL_IDL_FILES}
-    COMMENT "fastddsgen ${rel}"
-    VERBATIM)
+  list(APPEND generated_outputs ${out}/${type}.cxx ${out}/${type}PubSubTypes.cxx ${out}/${type}.h
+       ${out}/${type}PubSubTypes.h)
   list(APPEND generated_sources ${out}/${type}.cxx ${out}/${type}PubSubTypes.cxx)
+  list(APPEND generate_commands
+       COMMAND ${CMAKE_COMMAND} -E make_directory ${out}
+       COMMAND ${FASTDDSGEN} -typeros2 -cs -replace -d ${out} -I ${CMAKE_CURRENT_SOURCE_DIR}/ros2
+               -I ${CMAKE_CURRENT_SOURCE_DIR}/hjarl ${idl})
 endforeach()
+add_custom_command(
+  OUTPUT ${generated_outputs}
+  ${generate_commands}
+  DEPENDS ${HJARL_IDL_FILES}
+  COMMENT "fastddsgen: generating the wire types"
+  VERBATIM)
 
 add_library(hjarl_msgs STATIC ${generated_sources})
 target_include_directories(hjarl_msgs SYSTEM PUBLIC ${generated_dir})
