@@ -63,13 +63,8 @@ class Quadrotor6dModel final : public SystemModel {
     // The reduced solve takes the full grid's CFL step (psi' counts in it), so it performs exactly the
     // arithmetic of the 6D solve: p_psi is zero everywhere and adds exact zeros.
     TimeSettings same_steps = time;
-    const auto bounds = detail::dissipation_over_grid(grid, full_.system());
-    double rate = bounds.cfl_rate;
-    if (settings.dissipation == Dissipation::global) {
-      rate = 0.0;
-      for (int d = 0; d < 6; ++d) rate += bounds.alpha_max[d] / grid.spacing(d);
-    }
-    const double full_step = settings.cfl / rate;
+    const double full_step =
+        detail::cfl_time_step(grid, detail::dissipation_over_grid(grid, full_.system()), settings);
     same_steps.max_step = time.max_step > 0.0 ? std::min(time.max_step, full_step) : full_step;
     auto result = hj::solve(small, reduced_, reduced, settings, same_steps, progress);
     auto broadcast = [&](const std::vector<float>& v) {

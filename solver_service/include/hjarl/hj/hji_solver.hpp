@@ -58,17 +58,16 @@ void validate(const SolverSettings& settings, const TimeSettings& time);
 
 namespace detail {
 
-template <class S>
-struct NodeBounds {
+struct DissipationOverGrid {
   // Per-dimension maximum over the grid of alpha_i(x), and max over x of sum_i alpha_i(x) / dx_i.
   std::vector<float> alpha_max;
   double cfl_rate = 0.0;
 };
 
 template <class S>
-NodeBounds<S> dissipation_over_grid(const Grid& grid, const S& sys) {
+DissipationOverGrid dissipation_over_grid(const Grid& grid, const S& sys) {
   constexpr int N = S::kStateDim;
-  NodeBounds<S> out;
+  DissipationOverGrid out;
   out.alpha_max.assign(N, 0.0f);
   const Index n = grid.size();
   double rate = 0.0;
@@ -110,6 +109,18 @@ inline constexpr int kLinePad = 16;
 inline constexpr Index kParallelNodes = 32768;
 inline int padded_length(int n) { return (n + kLinePad - 1) / kLinePad * kLinePad; }
 
+// The CFL time step: cfl / max_x sum_i alpha_i(x) / dx_i for local dissipation, with the per-dimension
+// maxima for global dissipation (the rate the global scheme's dissipation actually has).
+inline double cfl_time_step(const Grid& grid, const DissipationOverGrid& bounds, const SolverSettings& settings) {
+  double rate = bounds.cfl_rate;
+  if (settings.dissipation == Dissipation::global) {
+    rate = 0.0;
+    for (std::size_t d = 0; d < bounds.alpha_max.size(); ++d) rate += bounds.alpha_max[d] / grid.spacing(static_cast<int>(d));
+  }
+  if (!(rate > 0.0)) throw std::invalid_argument("solver: the dynamics are zero everywhere on the grid");
+  return settings.cfl / rate;
+}
+
 // Per-thread buffers for one grid line.
 struct LineWorkspace {
   std::vector<float> padded;  // the line itself with ghost cells at both ends
@@ -134,7 +145,7 @@ class StageKernel {
   static constexpr int N = S::kStateDim;
   static constexpr int G = Scheme::kGhost;
 
-  StageKernel(const Grid& grid, const S& sys, const ReachabilityProblem& problem, const NodeBounds<S>& bounds,
+  StageKernel(const Grid& grid, const S& sys, const ReachabilityProblem& problem, const DissipationOverGrid& bounds,
               BoundaryCondition boundary)
       : grid_(grid), sys_(sys), problem_(problem), boundary_(boundary), n_last_(grid.points(N - 1)),
         n_pad_(padded_length(n_last_)) {
@@ -322,13 +333,8 @@ SolveResult solve_with(const Grid& grid, const S& sys, const ReachabilityProblem
   const auto start = Clock::now();
   const auto bounds = dissipation_over_grid(grid, sys);
   const StageKernel<S, Scheme, kLocal> kernel(grid, sys, problem, bounds, settings.boundary_for(problem.mode));
-  double rate = bounds.cfl_rate;
-  if (!kLocal) {
-    rate = 0.0;
-    for (int d = 0; d < S::kStateDim; ++d) rate += bounds.alpha_max[d] / grid.spacing(d);
-  }
-  if (!(rate > 0.0)) throw std::invalid_argument("solver: the dynamics are zero everywhere on the grid");
-  const double dt_cfl = time.max_step > 0.0 ? std::min(settings.cfl / rate, time.max_step) : settings.cfl / rate;
+  const double cfl_step = cfl_time_step(grid, bounds, settings);
+  const double dt_cfl = time.max_step > 0.0 ? std::min(cfl_step, time.max_step) : cfl_step;
 
   const std::size_t n = static_cast<std::size_t>(grid.size());
   SolveResult result;

@@ -1,8 +1,7 @@
 #pragma once
 // One-sided (upwind) approximations of a spatial derivative from a 1D stencil.
-// Each scheme reads the stencil through at(k), k in [-kGhost, kGhost] around the node (an accessor,
-// so the same code serves a padded line and neighbouring grid lines and inlines into vector loops),
-// and writes the left-biased derivative D- and the right-biased derivative D+ (Osher & Fedkiw, "Level Set Methods",
+// Each scheme takes the stencil values v[-kGhost .. kGhost] around the node as scalar arguments (so it
+// inlines into vector loops) and writes the left-biased derivative D- and the right-biased derivative D+ (Osher & Fedkiw, "Level Set Methods",
 // ch. 3: first order upwind, ENO2 with the smaller second difference, WENO5 of Jiang & Peng).
 #include <algorithm>
 #include <cmath>
@@ -15,10 +14,6 @@ enum class SpatialScheme { upwind1, eno2, weno5 };
 
 struct Upwind1 {
   static constexpr int kGhost = 1;
-  template <class At>
-  static inline void derivatives(At&& at, float inv_dx, float& dm, float& dp) {
-    from_values(at(-1), at(0), at(1), inv_dx, dm, dp);
-  }
   HJARL_INLINE static void from_values(float v_1, float v0, float v1, float inv_dx, float& dm, float& dp) {
     dm = (v0 - v_1) * inv_dx;
     dp = (v1 - v0) * inv_dx;
@@ -29,10 +24,6 @@ struct Eno2 {
   static constexpr int kGhost = 2;
   // The smaller-in-magnitude of two second differences (ENO's smoothest-stencil choice).
   HJARL_INLINE static float smaller(float a, float b) { return std::fabs(a) <= std::fabs(b) ? a : b; }
-  template <class At>
-  static inline void derivatives(At&& at, float inv_dx, float& dm, float& dp) {
-    from_values(at(-2), at(-1), at(0), at(1), at(2), inv_dx, dm, dp);
-  }
   HJARL_INLINE static void from_values(float v_2, float v_1, float v0, float v1, float v2, float inv_dx, float& dm,
                                  float& dp) {
     const float d2m = v0 - 2.0f * v_1 + v_2;  // second differences (times dx^2) at i-1, i, i+1
@@ -60,10 +51,6 @@ struct Weno5 {
     const float a2 = 0.6f / ((s2 + eps) * (s2 + eps));
     const float a3 = 0.3f / ((s3 + eps) * (s3 + eps));
     return (a1 * p1 + a2 * p2 + a3 * p3) / (a1 + a2 + a3);
-  }
-  template <class At>
-  static inline void derivatives(At&& at, float inv_dx, float& dm, float& dp) {
-    from_values(at(-3), at(-2), at(-1), at(0), at(1), at(2), at(3), inv_dx, dm, dp);
   }
   HJARL_INLINE static void from_values(float v_3, float v_2, float v_1, float v0, float v1, float v2, float v3,
                                  float inv_dx, float& dm, float& dp) {
