@@ -42,15 +42,10 @@ struct Sig1v1 {
     D[2 * 2 + 0] = 1.0f;
     D[3 * 2 + 1] = 1.0f;
   }
-  // Closed forms: H = -vA |p_A| + max_{d in D} p_D . d and alpha = (vA, vA, vD, vD). Both defender sets
-  // are evaluated and blended with a 0/1 weight: a branch would keep the solver's loop from vectorising.
+  // Closed forms: the input Jacobians are identity blocks, so H is each player's set optimised against its
+  // own half of the gradient, H = min_{u in U} p_A . u + max_{d in D} p_D . d, and alpha = (vA, vA, vD, vD).
   HJARL_INLINE float hamiltonian(const float*, const float* p) const {
-    const float vA = static_cast<float>(params.attacker_speed), vD = static_cast<float>(params.defender_speed);
-    const float box_weight = params.defender_box ? 1.0f : 0.0f;
-    const float attacker = -vA * std::sqrt(p[0] * p[0] + p[1] * p[1]);
-    const float box = vD * (std::fabs(p[2]) + std::fabs(p[3]));
-    const float ball = vD * std::sqrt(p[2] * p[2] + p[3] * p[3]);
-    return attacker + box_weight * box + (1.0f - box_weight) * ball;
+    return control_set.optimum(p, Objective::minimize) + disturbance_set.optimum(p + 2, Objective::maximize);
   }
   HJARL_INLINE void dissipation_bounds(const float*, float* alpha) const {
     alpha[0] = alpha[1] = static_cast<float>(params.attacker_speed);
