@@ -36,7 +36,7 @@ void add_bench_command(CLI::App& app) {
                             {"threads", omp_get_max_threads()},
                             {"seconds", vf.info.seconds},
                             {"steps", vf.info.steps},
-                            {"node_updates_per_s", spec.grid.size() * double(vf.info.steps) / vf.info.seconds}};
+                            {"node_updates_per_s", hj::node_updates_per_second(spec.grid, vf.info)}};
         if (*queries > 0) {
           const hj::ValueInterpolator interp(vf.grid, vf.values);
           const int nd = vf.grid.ndim();

@@ -109,55 +109,30 @@ void add_solve_command(CLI::App& app) {
       }
       for (const auto& spec : cfg.value_functions) {
         if (!only->empty() && std::find(only->begin(), only->end(), spec.name) == only->end()) continue;
-        const auto hash = spec.problem_hash();
-        nlohmann::json line;
-        line["name"] = spec.name;
-        line["grid"] = spec.grid.shape();
-        const auto stem = dir / spec.name;
-        if (!*force) {
-          std::optional<hj::ValueFunctionInfo> existing;
-          try {
-            existing = hj::read_value_function_info(stem);
-          } catch (const std::exception& e) {
-            spdlog::warn("{}: unreadable metadata, solving again ({})", spec.name, e.what());
-          }
-          if (existing && existing->problem_hash == hash) {
-            try {
-              hj::load_value_function(stem, {.load_slices = false, .expected_problem_hash = hash});
-              spdlog::info("{}: reusing {} (same problem hash)", spec.name, stem.string() + ".npy");
-              line["seconds"] = existing->seconds;
-              line["steps"] = existing->steps;
-              line["node_updates_per_s"] =
-                  existing->seconds > 0 ? spec.grid.size() * double(existing->steps) / existing->seconds : 0.0;
-              line["converged"] = existing->converged;
-              line["reused"] = true;
-              std::cout << line.dump() << std::endl;
-              continue;
-            } catch (const std::exception& e) {
-              spdlog::warn("{}: existing file is damaged, solving again ({})", spec.name, e.what());
-            }
-          }
-        }
-        spdlog::info("{}: solving {} ({} on {}, {} + {}, horizon {} s, {:.0f} MiB)", spec.name,
-                     spec.system->name(), hj::to_string(spec.mode), spec.grid.describe(),
-                     hj::to_string(spec.solver.spatial_scheme), hj::to_string(spec.solver.time_integrator),
-                     spec.time.horizon, spec.memory_bytes() / 1048576.0);
+        spdlog::info("{}: {} ({} on {}, {} + {}, horizon {} s, {:.0f} MiB)", spec.name, spec.system->name(),
+                     hj::to_string(spec.mode), spec.grid.describe(), hj::to_string(spec.solver.spatial_scheme),
+                     hj::to_string(spec.solver.time_integrator), spec.time.horizon, spec.memory_bytes() / 1048576.0);
         auto last_report = std::chrono::steady_clock::now();
-        auto vf = hj::solve_value_function(spec, [&](const hj::SolveProgress& p) {
+        const auto progress = [&](const hj::SolveProgress& p) {
           const auto now = std::chrono::steady_clock::now();
           if (now - last_report < std::chrono::seconds(2) && p.time < p.horizon) return;
           last_report = now;
           const double eta = p.time > 0 ? p.elapsed * (p.horizon - p.time) / p.time : 0.0;
           spdlog::info("{}: step {:5d}  t = {:.3f} / {:.3f} s  max|dV| = {:.3e}  elapsed {}  ETA {}", spec.name,
                        p.step, p.time, p.horizon, p.max_change, format_duration(p.elapsed), format_duration(eta));
-        });
-        hj::save_value_function(vf, dir);
-        line["seconds"] = vf.info.seconds;
-        line["steps"] = vf.info.steps;
-        line["node_updates_per_s"] = vf.info.seconds > 0 ? spec.grid.size() * double(vf.info.steps) / vf.info.seconds : 0.0;
-        line["converged"] = vf.info.converged;
-        line["reused"] = false;
-        line["file"] = (stem.string() + ".npy");
+        };
+        const auto notice = [&](const std::string& why) { spdlog::warn("{}: {}", spec.name, why); };
+        const auto outcome = hj::solve_or_reuse(spec, dir, *force, progress, notice);
+        if (outcome.reused) spdlog::info("{}: reusing {} (same problem hash)", spec.name, outcome.file.string());
+        nlohmann::json line;
+        line["name"] = spec.name;
+        line["grid"] = spec.grid.shape();
+        line["seconds"] = outcome.info.seconds;
+        line["steps"] = outcome.info.steps;
+        line["node_updates_per_s"] = hj::node_updates_per_second(spec.grid, outcome.info);
+        line["converged"] = outcome.info.converged;
+        line["reused"] = outcome.reused;
+        line["file"] = outcome.file.string();
         std::cout << line.dump() << std::endl;
       }
     });

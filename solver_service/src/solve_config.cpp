@@ -215,6 +215,37 @@ ValueFunction solve_value_function(const ValueFunctionSpec& spec,
   return vf;
 }
 
+double node_updates_per_second(const Grid& grid, const ValueFunctionInfo& info) {
+  return info.seconds > 0 ? static_cast<double>(grid.size()) * static_cast<double>(info.steps) / info.seconds : 0.0;
+}
+
+SolveOutcome solve_or_reuse(const ValueFunctionSpec& spec, const std::filesystem::path& dir, bool force,
+                            const std::function<void(const SolveProgress&)>& progress,
+                            const std::function<void(const std::string&)>& notice) {
+  const auto stem = dir / spec.name;
+  const auto file = value_function_paths(stem).values;
+  if (!force) {
+    const auto hash = spec.problem_hash();
+    std::optional<ValueFunctionInfo> existing;
+    try {
+      existing = read_value_function_info(stem);
+    } catch (const std::exception& e) {
+      if (notice) notice(std::string("unreadable metadata, solving again (") + e.what() + ")");
+    }
+    if (existing && existing->problem_hash == hash) {
+      try {
+        load_value_function(stem, {.load_slices = false, .expected_problem_hash = hash});
+        return {*existing, file, true};
+      } catch (const std::exception& e) {
+        if (notice) notice(std::string("existing file is damaged, solving again (") + e.what() + ")");
+      }
+    }
+  }
+  auto vf = solve_value_function(spec, progress);
+  save_value_function(vf, dir);
+  return {std::move(vf.info), file, false};
+}
+
 std::unique_ptr<SystemModel> system_of(const ValueFunctionInfo& info) {
   return make_system_from_json(info.system, info.parameters, info.level);
 }

@@ -92,8 +92,11 @@ TEST(ShippedConfigs, EveryConfigParsesWithinItsBudget) {
       EXPECT_TRUE(hashes.insert(spec.problem_hash()).second) << spec.name << ": problem hash not unique";
       // Angles the system declares periodic are periodic on the grid.
       const auto periodic = spec.system->periodic_dims();
-      for (int d = 0; d < spec.grid.ndim(); ++d)
-        if (periodic[d]) EXPECT_TRUE(spec.grid.periodic(d)) << spec.name << " dimension " << d;
+      for (int d = 0; d < spec.grid.ndim(); ++d) {
+        if (periodic[d]) {
+          EXPECT_TRUE(spec.grid.periodic(d)) << spec.name << " dimension " << d;
+        }
+      }
     }
   }
   EXPECT_GE(files, 5);

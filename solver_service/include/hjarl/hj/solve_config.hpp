@@ -59,6 +59,22 @@ SolveConfig read_solve_config(config::Document& doc);
 ValueFunction solve_value_function(const ValueFunctionSpec& spec,
                                    const std::function<void(const SolveProgress&)>& progress = {});
 
+// Grid nodes x time steps / seconds of a solve (0 when it took no measurable time).
+double node_updates_per_second(const Grid& grid, const ValueFunctionInfo& info);
+
+struct SolveOutcome {
+  ValueFunctionInfo info;
+  std::filesystem::path file;  // the .npy
+  bool reused = false;
+};
+
+// dir/<name> when it holds a solve with the spec's problem hash that loads and verifies (unless `force`);
+// otherwise solves, saves into dir and returns the new solve. `notice` hears why a file on disk was not
+// reused (unreadable metadata, damaged values); a different problem hash is not worth a notice.
+SolveOutcome solve_or_reuse(const ValueFunctionSpec& spec, const std::filesystem::path& dir, bool force,
+                            const std::function<void(const SolveProgress&)>& progress = {},
+                            const std::function<void(const std::string&)>& notice = {});
+
 // The system of a loaded value function, rebuilt from its metadata.
 std::unique_ptr<SystemModel> system_of(const ValueFunctionInfo& info);
 
