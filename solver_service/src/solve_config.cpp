@@ -149,6 +149,12 @@ SolveConfig read_solve_config(config::Document& doc) {
     const auto system_name = entry.get<std::string>("system");
     const auto params = entry.optional_child("parameters");
     const auto levels = read_levels(entry);
+    if (levels.front() && !system_has_levels(system_name)) {
+      std::string message = "system ";  // appended, not concatenated: GCC 12 warns falsely (-Wrestrict) on a + b + c
+      message += system_name;
+      message += " has no disturbance levels; remove \"levels\"";
+      entry.at("levels").fail(message);
+    }
     const auto grid_node = entry.child("grid");
     const auto mode_name = entry.get_enum("mode", {"brs", "brt", "reach_avoid", "max_over_time"});
     const auto time_node = entry.child("time");
@@ -159,8 +165,7 @@ SolveConfig read_solve_config(config::Document& doc) {
       try {
         spec.system = make_system(system_name, params ? &*params : nullptr, level);
       } catch (const std::invalid_argument& e) {
-        entry.at(level && std::string_view(e.what()).find("levels") != std::string_view::npos ? "levels" : "system")
-            .fail(e.what());
+        entry.at("system").fail(e.what());
       }
       spec.level = level;
       spec.grid = read_grid(grid_node, *spec.system);

@@ -22,11 +22,12 @@ namespace {
 struct Entry {
   const char* name;
   systems::Factory make;
+  bool has_levels = false;
 };
 constexpr std::array kSystems{
     Entry{"sig_1v1", systems::make_sig_1v1},         Entry{"sig_1v0", systems::make_sig_1v0},
     Entry{"dubins_1v0", systems::make_dubins_1v0},   Entry{"dubins_1v1", systems::make_dubins_1v1},
-    Entry{"quadrotor_6d", systems::make_quadrotor_6d}, Entry{"air3d", systems::make_air3d},
+    Entry{"quadrotor_6d", systems::make_quadrotor_6d, true}, Entry{"air3d", systems::make_air3d},
     Entry{"plane4d", systems::make_plane4d},         Entry{"isotropic_2d", systems::make_isotropic_2d},
     Entry{"isotropic_3d", systems::make_isotropic_3d}, Entry{"double_integrator", systems::make_double_integrator},
 };
@@ -36,6 +37,12 @@ std::vector<std::string> system_names() {
   std::vector<std::string> out;
   for (const auto& e : kSystems) out.emplace_back(e.name);
   return out;
+}
+
+bool system_has_levels(std::string_view name) {
+  for (const auto& e : kSystems)
+    if (name == e.name) return e.has_levels;
+  return false;
 }
 
 std::unique_ptr<SystemModel> make_system(std::string_view name, const config::Node* parameters,

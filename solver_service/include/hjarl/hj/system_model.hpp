@@ -53,5 +53,7 @@ std::unique_ptr<SystemModel> make_system(std::string_view name, const config::No
 std::unique_ptr<SystemModel> make_system_from_json(std::string_view name, const nlohmann::json& parameters,
                                                    std::optional<double> level = std::nullopt);
 std::vector<std::string> system_names();
+// Whether a registered system takes disturbance levels (false for unknown names).
+bool system_has_levels(std::string_view name);
 
 }  // namespace hjarl::hj
