@@ -5,12 +5,11 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-# libsundials-dev joins with the rollout workers: it pulls in PETSc, hypre, MPI and gfortran (hundreds of MB),
-# which nothing built so far needs.
+# libsundials-dev (the rollout workers' integrators) pulls in PETSc, hypre, MPI and gfortran: the largest install.
 PACKAGES=(
   build-essential cmake ninja-build pkg-config
   libyaml-cpp-dev libcli11-dev libspdlog-dev nlohmann-json3-dev libssl-dev
-  libeigen3-dev
+  libeigen3-dev libsundials-dev
   libfastrtps-dev libfastcdr-dev fastddsgen default-jre-headless
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev
   libgtest-dev libgmock-dev libbenchmark-dev

@@ -17,3 +17,12 @@ hjarl_test_suite(test_common common hjarl_common)
 hjarl_test_suite(test_idl idl hjarl_msgs)
 hjarl_test_suite(test_hj hj hjarl_hj hjarl_hj_plot)
 add_dependencies(test_hj hjarl-solver)  # the CLI tests run the binary
+# Suites of the libraries that are still being built join as their targets appear.
+foreach(suite sim:hjarl_sim nn:hjarl_nn rl:hjarl_rl)
+  string(REPLACE ":" ";" parts ${suite})
+  list(GET parts 0 folder)
+  list(GET parts 1 library)
+  if(TARGET ${library} AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${folder})
+    hjarl_test_suite(test_${folder} ${folder} ${library})
+  endif()
+endforeach()
