@@ -1,1 +1,11 @@
-# Built in a later stage (see ../ARCHITECTURE in shared/ and the open issues).
+# hjarl_nn: MLPs, the diagonal Gaussian policy with its value head, Adam, gradient clipping, orthogonal
+# initialisation and the parameter byte format. Eigen only: no DDS, no I/O beyond byte buffers.
+find_package(Eigen3 REQUIRED NO_MODULE)
+file(GLOB HJARL_NN_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/nn/*.cpp)
+add_library(hjarl_nn ${HJARL_NN_SOURCES})
+target_include_directories(hjarl_nn PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(hjarl_nn PUBLIC hjarl_options Eigen3::Eigen)
+# The networks are small (64-wide) and the workers already run one process or thread per core: Eigen's
+# OpenMP-parallel GEMM (switched on in any translation unit that also sees -fopenmp, as hjarl_hj's users do)
+# would only add barriers, and a TU-dependent choice would make the same template differ between TUs.
+target_compile_definitions(hjarl_nn PUBLIC EIGEN_DONT_PARALLELIZE)
