@@ -1,1 +1,14 @@
-# Built in a later stage (see ../ARCHITECTURE in shared/ and the open issues).
+# hjarl_sim: dynamics, integrators (SUNDIALS ARKODE and a plain RK4), environments, disturbance sources.
+# No DDS: the hjarl-worker executable (a later stage) wires this library to the network.
+#
+# Debian's libsundials-dev ships no usable CMake package config, so the pieces are found directly.
+find_path(SUNDIALS_INCLUDE_DIR arkode/arkode_erkstep.h REQUIRED)
+find_library(SUNDIALS_ARKODE_LIBRARY sundials_arkode REQUIRED)
+find_library(SUNDIALS_NVECSERIAL_LIBRARY sundials_nvecserial REQUIRED)
+
+file(GLOB HJARL_SIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+add_library(hjarl_sim ${HJARL_SIM_SOURCES})
+target_include_directories(hjarl_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(hjarl_sim SYSTEM PRIVATE ${SUNDIALS_INCLUDE_DIR})
+target_link_libraries(hjarl_sim PUBLIC hjarl_options hjarl_hj hjarl_common
+  PRIVATE ${SUNDIALS_ARKODE_LIBRARY} ${SUNDIALS_NVECSERIAL_LIBRARY})

@@ -1,0 +1,158 @@
+#include "hjarl/sim/reach_avoid_sig.hpp"
+
+#include <cmath>
+
+#include "env_checks.hpp"
+
+namespace hjarl::sim {
+
+namespace {
+constexpr const char* kName = "reach_avoid_sig";
+
+BoxSpec box(std::vector<std::string> names, double lo, double hi) {
+  BoxSpec b;
+  b.low.assign(names.size(), lo);
+  b.high.assign(names.size(), hi);
+  b.names = std::move(names);
+  return b;
+}
+}  // namespace
+
+std::vector<hj::Rectangle> read_destinations(const config::Node& node, std::string_view key,
+                                             std::vector<hj::Rectangle> default_value) {
+  if (!node.has(key)) return default_value;
+  std::vector<hj::Rectangle> out;
+  for (const auto& item : node.at(key).items()) {
+    const auto v = item.as<std::vector<double>>();
+    if (v.size() != 4 || !(v[0] < v[1]) || !(v[2] < v[3]))
+      item.fail("expected [x_min, x_max, y_min, y_max] with x_min < x_max and y_min < y_max");
+    out.push_back({v[0], v[1], v[2], v[3]});
+  }
+  if (out.empty()) node.at(key).fail("expected at least one destination rectangle");
+  return out;
+}
+
+bool in_destination(const std::vector<hj::Rectangle>& destinations, double x, double y) {
+  for (const auto& r : destinations)
+    if (x >= r.x_min && x <= r.x_max && y >= r.y_min && y <= r.y_max) return true;
+  return false;
+}
+
+ReachAvoidSigConfig read_reach_avoid_sig_config(const config::Node& node) {
+  ReachAvoidSigConfig c;
+  c.attacker_speed = node.get_positive("attacker_speed", c.attacker_speed);
+  c.defender_speed = node.get_positive("defender_speed", c.defender_speed);
+  c.capture_radius = node.get_positive("capture_radius", c.capture_radius);
+  c.destinations = read_destinations(node, "destinations", c.destinations);
+  c.defender_box = node.get_enum("defender_action", {"disk", "box"}, "disk") == "box";
+  c.dt = node.get_positive("dt", c.dt);
+  c.max_steps = node.get_in_range("max_steps", 1, 100000000, c.max_steps);
+  c.map_half_width = node.get_positive("map_half_width", c.map_half_width);
+  c.spawn_half_width = node.get_positive("spawn_half_width", c.spawn_half_width);
+  if (c.spawn_half_width > c.map_half_width) node.at("spawn_half_width").fail("must not exceed map_half_width");
+  c.capture_reward = node.get<double>("capture_reward", c.capture_reward);
+  c.arrival_penalty = node.get<double>("arrival_penalty", c.arrival_penalty);
+  return c;
+}
+
+ReachAvoidSig::ReachAvoidSig(const ReachAvoidSigConfig& config) : config_(config) {
+  if (!(config.attacker_speed > 0 && config.defender_speed > 0 && config.capture_radius > 0 && config.dt > 0 &&
+        config.max_steps > 0 && config.map_half_width > 0 && config.spawn_half_width > 0 &&
+        config.spawn_half_width <= config.map_half_width && !config.destinations.empty()))
+    throw std::invalid_argument(std::string(kName) + ": speeds, capture_radius, dt, max_steps and half-widths must be "
+                                "positive, spawn_half_width <= map_half_width, and at least one destination given");
+  const double m = config.map_half_width;
+  spec_.name = kName;
+  spec_.observation = box({"xA", "yA", "xD", "yD"}, -m, m);
+  spec_.action = box({"vx_D", "vy_D"}, -1.0, 1.0);
+  spec_.max_steps = config.max_steps;
+  spec_.control_dt = config.dt;
+  spec_.adversary.task = kName;
+  spec_.adversary.state = spec_.observation;
+  spec_.adversary.disturbance = box({"vx_A", "vy_A"}, -config.attacker_speed, config.attacker_speed);
+  spec_.adversary.disturbance_in_ball = true;
+  spec_.adversary.observation_dim = 4;
+}
+
+void ReachAvoidSig::observe(std::span<float> observation) const {
+  for (int i = 0; i < 4; ++i) observation[i] = static_cast<float>(state_[i]);
+}
+
+void ReachAvoidSig::reset(RandomStream& rng, std::span<float> observation) {
+  detail::check_size(kName, "observation", observation, 4);
+  const double s = config_.spawn_half_width;
+  // Rejection sampling; the accepted region is most of the square, so a handful of draws at most.
+  do {
+    state_[0] = rng.uniform(-s, s);
+    state_[1] = rng.uniform(-s, s);
+  } while (in_destination(config_.destinations, state_[0], state_[1]));
+  do {
+    state_[2] = rng.uniform(-s, s);
+    state_[3] = rng.uniform(-s, s);
+  } while (std::hypot(state_[0] - state_[2], state_[1] - state_[3]) < config_.capture_radius);
+  steps_ = 0;
+  done_ = false;
+  attacker_velocity_ = {0.0, 0.0};
+  observe(observation);
+  observe(observation_);
+  if (disturbance_) disturbance_->reset(rng);
+}
+
+void ReachAvoidSig::set_state(std::span<const double> state, std::span<float> observation) {
+  detail::check_finite_state(kName, state, 4);
+  detail::check_size(kName, "observation", observation, 4);
+  for (int i = 0; i < 4; ++i) state_[i] = state[i];
+  observe(observation);
+  observe(observation_);
+}
+
+StepResult ReachAvoidSig::step(std::span<const float> action, std::span<float> observation) {
+  detail::check_running(kName, done_);
+  detail::check_size(kName, "action", action, 2);
+  detail::check_size(kName, "observation", observation, 4);
+  double ax = action[0], ay = action[1];
+  if (config_.defender_box) {
+    ax = detail::clip(ax, -1.0, 1.0);
+    ay = detail::clip(ay, -1.0, 1.0);
+  } else {
+    detail::clip_to_disk(ax, ay, 1.0);
+  }
+  if (disturbance_) {
+    DisturbanceQuery q{state_, observation_, steps_, steps_ * config_.dt};
+    disturbance_->disturbance(q, command_);
+  } else {
+    command_ = {0.0, 0.0};
+  }
+  double vx = command_[0], vy = command_[1];
+  detail::clip_to_disk(vx, vy, config_.attacker_speed);
+  attacker_velocity_ = {vx, vy};
+  const double m = config_.map_half_width, dt = config_.dt;
+  state_[0] = std::clamp(state_[0] + vx * dt, -m, m);
+  state_[1] = std::clamp(state_[1] + vy * dt, -m, m);
+  state_[2] = std::clamp(state_[2] + config_.defender_speed * ax * dt, -m, m);
+  state_[3] = std::clamp(state_[3] + config_.defender_speed * ay * dt, -m, m);
+  ++steps_;
+
+  StepResult r;
+  const double distance = std::hypot(state_[0] - state_[2], state_[1] - state_[3]);
+  r.reward = -distance;
+  if (in_destination(config_.destinations, state_[0], state_[1])) {
+    r.reward -= config_.arrival_penalty;
+    r.terminated = true;
+    r.info.outcome = Outcome::attacker_arrived;
+  } else if (distance <= config_.capture_radius) {
+    r.reward += config_.capture_reward;
+    r.terminated = true;
+    r.info.outcome = Outcome::captured;
+  } else if (steps_ >= config_.max_steps) {
+    r.truncated = true;
+    r.info.outcome = Outcome::time_limit;
+  }
+  r.info.disturbance_level = disturbance_ ? disturbance_->level() : NAN;
+  done_ = r.terminated || r.truncated;
+  observe(observation);
+  observe(observation_);
+  return r;
+}
+
+}  // namespace hjarl::sim
