@@ -79,7 +79,8 @@ ActorCriticSpec read_actor_critic_spec(ByteView bytes, std::uint32_t* scalar_byt
 
 template <class S>
 Bytes save_adam_state(const Adam<S>& adam);
-// Restores t, m and v; the buffer's parameter count and scalar type must be adam's.
+// Restores t, m and v; the buffer's parameter count and scalar type must be adam's. The betas and eps are not
+// in the buffer: they belong to the experiment's configuration, from which the resumed run builds adam.
 template <class S>
 void load_adam_state(Adam<S>& adam, ByteView bytes);
 
