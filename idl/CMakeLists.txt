@@ -46,3 +46,8 @@ target_link_libraries(hjarl_msgs PUBLIC fastcdr fastrtps)
 # Generated code: not ours to warn about.
 target_compile_options(hjarl_msgs PRIVATE -w)
 set_target_properties(hjarl_msgs PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# hjarl_dds: the typed pub/sub and request/reply layer over Fast DDS (QoS per topic kind, loud events).
+add_library(hjarl_dds src/qos.cpp src/participant.cpp src/endpoint_events.cpp)
+target_include_directories(hjarl_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(hjarl_dds PUBLIC hjarl_msgs spdlog::spdlog PRIVATE hjarl_options)

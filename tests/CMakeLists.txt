@@ -14,7 +14,7 @@ function(hjarl_test_suite name folder)
 endfunction()
 
 hjarl_test_suite(test_common common hjarl_common)
-hjarl_test_suite(test_idl idl hjarl_msgs)
+hjarl_test_suite(test_idl idl hjarl_msgs hjarl_dds)
 hjarl_test_suite(test_hj hj hjarl_hj hjarl_hj_plot)
 add_dependencies(test_hj hjarl-solver)  # the CLI tests run the binary
 # Suites of the libraries that are still being built join as their targets appear.
