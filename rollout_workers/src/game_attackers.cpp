@@ -7,9 +7,6 @@
 namespace hjarl::sim {
 
 namespace {
-// Gradient norms below this are "no direction": the value is flat there to float precision.
-constexpr double kFlatGradient = 1e-6;
-
 void require_task(const std::string& source, const DisturbanceSpec& spec, const char* task) {
   if (spec.task != task)
     throw std::invalid_argument(source + ": drives the attacker of " + task + ", not of " + spec.task);
@@ -29,6 +26,7 @@ double wrap(double a) {
 }
 }  // namespace
 
+
 std::array<double, 2> direction_to_destination(const std::vector<hj::Rectangle>& destinations, double x, double y) {
   double best = INFINITY, dx = 0.0, dy = 0.0;
   for (const auto& r : destinations) {
@@ -45,8 +43,9 @@ std::array<double, 2> direction_to_destination(const std::vector<hj::Rectangle>&
 }
 
 SigHjAttacker::SigHjAttacker(hj::ValueFunctionSource& vf_1v1, hj::ValueFunctionSource& vf_1v0,
-                             std::vector<hj::Rectangle> destinations)
-    : vf_1v1_(vf_1v1), vf_1v0_(vf_1v0), destinations_(std::move(destinations)) {
+                             std::vector<hj::Rectangle> destinations, double flat_gradient)
+    : vf_1v1_(vf_1v1), vf_1v0_(vf_1v0), destinations_(std::move(destinations)), flat_gradient_(flat_gradient) {
+  if (!(flat_gradient >= 0)) throw std::invalid_argument(name_ + ": flat_gradient must be >= 0");
   require_dim(name_, vf_1v1, 4, "1v1");
   require_dim(name_, vf_1v0, 2, "1v0");
   if (destinations_.empty()) throw std::invalid_argument(name_ + ": no destinations");
@@ -69,7 +68,7 @@ void SigHjAttacker::disturbance(const DisturbanceQuery& query, std::span<double>
   vf_1v1_.query(x4_, options_, r1v1_);
   const double gx = r1v1_.gradients[0], gy = r1v1_.gradients[1];
   const double n = std::hypot(gx, gy);
-  if (r1v1_.values[0] < 0.0f && n > kFlatGradient) {
+  if (r1v1_.values[0] < 0.0f && n > flat_gradient_) {
     d[0] = -speed_ * gx / n;
     d[1] = -speed_ * gy / n;
     ++counts_[kOneVsOne];
@@ -79,7 +78,7 @@ void SigHjAttacker::disturbance(const DisturbanceQuery& query, std::span<double>
   vf_1v0_.query(x2_, options_, r1v0_);
   const double hx = r1v0_.gradients[0], hy = r1v0_.gradients[1];
   const double m = std::hypot(hx, hy);
-  if (m > kFlatGradient) {
+  if (m > flat_gradient_) {
     d[0] = -speed_ * hx / m;
     d[1] = -speed_ * hy / m;
     ++counts_[kOneVsZero];
@@ -91,8 +90,23 @@ void SigHjAttacker::disturbance(const DisturbanceQuery& query, std::span<double>
   ++counts_[kStraight];
 }
 
-DubinsHjAttacker::DubinsHjAttacker(hj::ValueFunctionSource& vf_1v0) : vf_(vf_1v0) {
+namespace {
+// Turn rate towards the nearest destination point: gain x heading error, saturated (0 inside a destination).
+double turn_towards(const std::vector<hj::Rectangle>& destinations, const double* s, double gain, double bound) {
+  const auto dir = direction_to_destination(destinations, s[0], s[1]);
+  if (dir[0] == 0.0 && dir[1] == 0.0) return 0.0;
+  const double error = wrap(std::atan2(dir[1], dir[0]) - s[2]);
+  return std::clamp(gain * error, -bound, bound);
+}
+}  // namespace
+
+DubinsHjAttacker::DubinsHjAttacker(hj::ValueFunctionSource& vf_1v0, std::vector<hj::Rectangle> destinations,
+                                   double flat_gradient, double turn_gain)
+    : vf_(vf_1v0), destinations_(std::move(destinations)), flat_gradient_(flat_gradient), turn_gain_(turn_gain) {
   require_dim(name_, vf_1v0, 3, "dubins 1v0");
+  if (destinations_.empty()) throw std::invalid_argument(name_ + ": no destinations");
+  if (!(flat_gradient >= 0) || !(turn_gain > 0))
+    throw std::invalid_argument(name_ + ": flat_gradient must be >= 0 and turn_gain > 0");
 }
 
 void DubinsHjAttacker::bind(const DisturbanceSpec& spec) {
@@ -106,7 +120,13 @@ void DubinsHjAttacker::bind(const DisturbanceSpec& spec) {
 void DubinsHjAttacker::disturbance(const DisturbanceQuery& query, std::span<double> d) {
   x3_ = {query.state[0], query.state[1], query.state[2]};
   vf_.query(x3_, options_, result_);
-  d[0] = result_.gradients[2] > 0.0f ? -max_turn_ : max_turn_;
+  const double p = result_.gradients[2];
+  if (std::fabs(p) >= flat_gradient_) {
+    d[0] = p > 0.0 ? -max_turn_ : max_turn_;
+    return;
+  }
+  d[0] = turn_towards(destinations_, x3_.data(), turn_gain_, max_turn_);
+  ++flat_steps_;
 }
 
 ScriptedAttacker::ScriptedAttacker(std::vector<hj::Rectangle> destinations, double turn_gain)
@@ -126,19 +146,13 @@ void ScriptedAttacker::bind(const DisturbanceSpec& spec) {
 }
 
 void ScriptedAttacker::disturbance(const DisturbanceQuery& query, std::span<double> d) {
-  const double x = query.state[0], y = query.state[1];
-  const auto dir = direction_to_destination(destinations_, x, y);
   if (!dubins_) {
+    const auto dir = direction_to_destination(destinations_, query.state[0], query.state[1]);
     d[0] = bound_ * dir[0];
     d[1] = bound_ * dir[1];
     return;
   }
-  if (dir[0] == 0.0 && dir[1] == 0.0) {
-    d[0] = 0.0;
-    return;
-  }
-  const double error = wrap(std::atan2(dir[1], dir[0]) - query.state[2]);
-  d[0] = std::clamp(turn_gain_ * error, -bound_, bound_);
+  d[0] = turn_towards(destinations_, query.state.data(), turn_gain_, bound_);
 }
 
 }  // namespace hjarl::sim
