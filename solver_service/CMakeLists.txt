@@ -13,4 +13,10 @@ target_include_directories(hjarl_hj_plot SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 file(GLOB HJARL_SOLVER_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/app/*.cpp)
 add_executable(hjarl-solver ${HJARL_SOLVER_APP_SOURCES})
-target_link_libraries(hjarl-solver PRIVATE hjarl_hj hjarl_hj_plot CLI11::CLI11 spdlog::spdlog)
+target_link_libraries(hjarl-solver PRIVATE hjarl_hj hjarl_hj_plot hjarl_value_service CLI11::CLI11 spdlog::spdlog)
+
+# hjarl_value_service: the DDS side of value functions (service and client); hjarl_hj stays DDS-free.
+file(GLOB HJARL_VALUE_SERVICE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/service/src/*.cpp)
+add_library(hjarl_value_service ${HJARL_VALUE_SERVICE_SOURCES})
+target_include_directories(hjarl_value_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/service/include)
+target_link_libraries(hjarl_value_service PUBLIC hjarl_hj hjarl_dds PRIVATE hjarl_options)

@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   hjarl::solver_app::add_plot_command(app);
   hjarl::solver_app::add_info_command(app);
   hjarl::solver_app::add_bench_command(app);
+  hjarl::solver_app::add_serve_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

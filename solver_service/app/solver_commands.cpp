@@ -15,15 +15,54 @@
 #include "hjarl/hj/plot.hpp"
 #include "hjarl/hj/solve_config.hpp"
 #include "hjarl/hj/value_function_file.hpp"
+#include "hjarl/hj/value_function_source.hpp"
+#include "hjarl/service/value_function_client.hpp"
 
 namespace hjarl::solver_app {
 namespace {
 
+std::string format_duration(double seconds) {
+  char buf[32];
+  if (seconds < 120) std::snprintf(buf, sizeof buf, "%.0f s", seconds);
+  else if (seconds < 7200) std::snprintf(buf, sizeof buf, "%.1f min", seconds / 60);
+  else std::snprintf(buf, sizeof buf, "%.1f h", seconds / 3600);
+  return buf;
+}
+
+// One JSON object per state: value, gradient, in_bounds and, when asked, the optimal control and the
+// worst-case disturbance. The same for a file and for the service: both are a ValueFunctionSource.
+std::vector<nlohmann::json> query_json(hj::ValueFunctionSource& source, const std::vector<double>& states,
+                                       bool with_inputs) {
+  hj::ValueQueryOptions options;
+  options.optimal_control = options.worst_disturbance = with_inputs;
+  hj::ValueQueryResult r;
+  source.query(states, options, r);
+  const int nd = r.state_dim;
+  std::vector<nlohmann::json> out;
+  for (std::int64_t i = 0; i < r.count(); ++i) {
+    nlohmann::json j;
+    j["value"] = r.values[i];
+    j["gradient"] = std::vector<float>(r.gradients.begin() + i * nd, r.gradients.begin() + (i + 1) * nd);
+    j["in_bounds"] = r.in_bounds[i] != 0;
+    if (with_inputs) {
+      j["optimal_control"] = std::vector<float>(r.optimal_controls.begin() + i * r.control_dim,
+                                                r.optimal_controls.begin() + (i + 1) * r.control_dim);
+      j["worst_disturbance"] = std::vector<float>(r.worst_disturbances.begin() + i * r.disturbance_dim,
+                                                  r.worst_disturbances.begin() + (i + 1) * r.disturbance_dim);
+    }
+    out.push_back(std::move(j));
+  }
+  return out;
+}
+
+}  // namespace
+
 int g_exit_code = 0;
 
+int exit_code() { return g_exit_code; }
+
 // Runs a command body, turning every error into a one-line message and exit code 1.
-template <class F>
-void guarded(F&& body) {
+void guarded(const std::function<void()>& body) {
   try {
     body();
   } catch (const std::exception& e) {
@@ -52,36 +91,7 @@ std::vector<double> parse_numbers(const std::string& text, const std::string& wh
   return out;
 }
 
-std::string format_duration(double seconds) {
-  char buf[32];
-  if (seconds < 120) std::snprintf(buf, sizeof buf, "%.0f s", seconds);
-  else if (seconds < 7200) std::snprintf(buf, sizeof buf, "%.1f min", seconds / 60);
-  else std::snprintf(buf, sizeof buf, "%.1f h", seconds / 3600);
-  return buf;
-}
 
-nlohmann::json query_json(const hj::ValueInterpolator& interp, const hj::SystemModel* system,
-                          const std::vector<double>& x, bool with_inputs) {
-  hj::check_state(x, interp.ndim());
-  const auto r = interp.evaluate(x.data());
-  nlohmann::json j;
-  j["value"] = r.value;
-  j["gradient"] = std::vector<float>(r.gradient, r.gradient + interp.ndim());
-  j["in_bounds"] = r.in_bounds;
-  if (with_inputs && system) {
-    std::vector<float> xf(x.begin(), x.end());
-    std::vector<float> u(system->control_dim()), d(system->disturbance_dim());
-    system->optimal_control(xf.data(), r.gradient, u.data());
-    system->optimal_disturbance(xf.data(), r.gradient, d.data());
-    j["optimal_control"] = u;
-    j["worst_disturbance"] = d;
-  }
-  return j;
-}
-
-}  // namespace
-
-int exit_code() { return g_exit_code; }
 
 void add_solve_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("solve", "Solve every value function a config lists (reusing solved ones)");
@@ -142,35 +152,76 @@ void add_solve_command(CLI::App& app) {
 void add_query_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("query", "Interpolated value and gradient of a value function at states");
   auto file = std::make_shared<std::string>();
+  auto remote = std::make_shared<std::string>();
   auto state = std::make_shared<std::string>();
   auto csv = std::make_shared<std::string>();
   auto inputs = std::make_shared<bool>(false);
-  cmd->add_option("file", *file, "Value function (.npy, .json or stem)")->required();
+  auto dds_options = std::make_shared<DdsCliOptions>();
+  cmd->add_option("file", *file, "Value function (.npy, .json or stem)");
+  cmd->add_option("--remote", *remote, "Ask the value-function service (hjarl-solver serve) for this value function");
   cmd->add_option("--state", *state, "Comma-separated state, e.g. 0.1,0.2,-0.3,0.4");
   cmd->add_option("--states-csv", *csv, "CSV file with one state per line (a batch)");
   cmd->add_flag("--inputs", *inputs, "Also print the optimal control and the worst-case disturbance");
+  add_dds_options(*cmd, *dds_options);
   cmd->callback([=] {
     guarded([&] {
       if (state->empty() == csv->empty()) throw std::invalid_argument("query: give exactly one of --state and --states-csv");
-      const auto vf = hj::load_value_function(*file);
-      const hj::ValueInterpolator interp(vf.grid, vf.values);
-      const auto system = hj::system_of(vf.info);
-      if (!state->empty()) {
-        std::cout << query_json(interp, system.get(), parse_numbers(*state, "--state"), *inputs).dump() << std::endl;
-        return;
-      }
-      std::ifstream in(*csv);
-      if (!in) throw std::invalid_argument("--states-csv: cannot open " + *csv);
-      std::string line;
-      int number = 0;
-      while (std::getline(in, line)) {
-        ++number;
-        if (line.empty() || line[0] == '#') continue;
+      if (file->empty() == remote->empty()) throw std::invalid_argument("query: give exactly one of a file and --remote NAME");
+      // Every state is read and checked first, so a bad line is reported before anything is asked.
+      std::vector<double> states;
+      int ndim = -1;
+      auto add_state = [&](const std::vector<double>& x, const std::string& where) {
         try {
-          std::cout << query_json(interp, system.get(), parse_numbers(line, "state"), *inputs).dump() << "\n";
+          if (ndim < 0) ndim = static_cast<int>(x.size());
+          hj::check_state(x, ndim);
         } catch (const std::exception& e) {
-          throw std::invalid_argument(*csv + ":" + std::to_string(number) + ": " + e.what());
+          throw std::invalid_argument(where + ": " + e.what());
         }
+        states.insert(states.end(), x.begin(), x.end());
+      };
+      if (!state->empty()) {
+        add_state(parse_numbers(*state, "--state"), "--state");
+      } else {
+        std::ifstream in(*csv);
+        if (!in) throw std::invalid_argument("--states-csv: cannot open " + *csv);
+        std::string line;
+        int number = 0;
+        while (std::getline(in, line)) {
+          ++number;
+          if (line.empty() || line[0] == '#') continue;
+          const std::string where = *csv + ":" + std::to_string(number);
+          std::vector<double> x;
+          try {
+            x = parse_numbers(line, "state");
+          } catch (const std::exception& e) {
+            throw std::invalid_argument(where + ": " + e.what());
+          }
+          add_state(x, where);
+        }
+        if (states.empty()) throw std::invalid_argument("--states-csv: " + *csv + " holds no states");
+      }
+      std::unique_ptr<dds::Participant> participant;
+      std::unique_ptr<hj::ValueFunctionSource> source;
+      if (!remote->empty()) {
+        participant = make_participant(*dds_options, "hjarl-query");
+        service::ClientOptions client_options;
+        client_options.mode = service::AccessMode::remote;
+        client_options.timeout = std::chrono::milliseconds(static_cast<int>(dds_options->timeout_seconds * 1000));
+        service::ValueFunctionClient client(participant.get(), client_options);
+        source = client.open(*remote);
+      } else {
+        source = std::make_unique<hj::LocalValueFunction>(hj::load_value_function(*file));
+      }
+      if (ndim != source->state_dim())
+        throw std::invalid_argument((state->empty() ? *csv : std::string("--state")) + ": states have " +
+                                    std::to_string(ndim) + " entries, the value function has " +
+                                    std::to_string(source->state_dim()) + " dimensions");
+      for (std::size_t begin = 0; begin < states.size();) {
+        const std::size_t n = std::min(states.size() - begin, static_cast<std::size_t>(hj::kMaxQueryBatch) * ndim);
+        for (const auto& j : query_json(*source, std::vector<double>(states.begin() + begin, states.begin() + begin + n),
+                                        *inputs))
+          std::cout << j.dump() << "\n";
+        begin += n;
       }
       std::cout.flush();
     });
