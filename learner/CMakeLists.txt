@@ -9,3 +9,9 @@ target_link_libraries(hjarl_nn PUBLIC hjarl_options Eigen3::Eigen)
 # OpenMP-parallel GEMM (switched on in any translation unit that also sees -fopenmp, as hjarl_hj's users do)
 # would only add barriers, and a TU-dependent choice would make the same template differ between TUs.
 target_compile_definitions(hjarl_nn PUBLIC EIGEN_DONT_PARALLELIZE)
+
+# hjarl_rl: PPO, GAE, running normalisers (the DDS-free numerics of learning).
+file(GLOB HJARL_RL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/rl/*.cpp)
+add_library(hjarl_rl ${HJARL_RL_SOURCES})
+target_include_directories(hjarl_rl PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(hjarl_rl PUBLIC hjarl_nn)
