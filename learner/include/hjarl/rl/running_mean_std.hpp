@@ -9,7 +9,7 @@
 #include <cstdint>
 #include <stdexcept>
 
-#include <Eigen/Core>
+#include "hjarl/nn/eigen_types.hpp"
 
 namespace hjarl::rl {
 
