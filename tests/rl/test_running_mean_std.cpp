@@ -104,3 +104,36 @@ TEST(RewardScaler, DividesByTheStdOfTheDiscountedReturns) {
 
 }  // namespace
 }  // namespace hjarl::rl
+
+namespace hjarl::rl {
+namespace {
+
+TEST(RunningMeanStdBytes, RoundTripBitExactlyAndRejectCorruption) {
+  const Eigen::MatrixXd x = samples(4, 50, 3.0, 7);
+  RunningMeanStd rms(4);
+  rms.update(x);
+  const nn::Bytes bytes = save_running_mean_std(rms);
+  const RunningMeanStd back = load_running_mean_std(bytes);
+  EXPECT_EQ(back.count(), rms.count());
+  EXPECT_EQ(back.mean(), rms.mean());  // exact
+  EXPECT_EQ(back.m2(), rms.m2());
+  for (std::size_t k = 0; k < bytes.size(); ++k) {
+    nn::Bytes bad = bytes;
+    bad[k] ^= 0x04;
+    EXPECT_THROW(load_running_mean_std(bad), nn::SerialisationError) << "byte " << k;
+  }
+  for (std::size_t length = 0; length < bytes.size(); ++length) {
+    EXPECT_THROW(load_running_mean_std(nn::ByteView(bytes).first(length)), nn::SerialisationError) << length;
+  }
+  // Another kind of buffer is refused by name.
+  nn::Adam<float> adam(3);
+  try {
+    load_running_mean_std(nn::save_adam_state(adam));
+    ADD_FAILURE() << "accepted Adam state as running statistics";
+  } catch (const nn::SerialisationError& e) {
+    EXPECT_EQ(e.problem(), nn::SerialisationProblem::wrong_kind) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace hjarl::rl

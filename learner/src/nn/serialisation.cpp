@@ -32,14 +32,20 @@ SerialisationError::SerialisationError(SerialisationProblem problem, const std::
 namespace {
 
 constexpr std::array<std::uint8_t, 8> kMagic{'H', 'J', 'A', 'R', 'L', 'N', 'N', '\0'};
-constexpr std::uint32_t kKindParameters = 1;
-constexpr std::uint32_t kKindAdam = 2;
+constexpr auto kKindParameters = static_cast<std::uint32_t>(BufferKind::actor_critic_parameters);
+constexpr auto kKindAdam = static_cast<std::uint32_t>(BufferKind::adam_state);
+constexpr auto kKindRunningMeanStd = static_cast<std::uint32_t>(BufferKind::running_mean_std);
 constexpr std::size_t kTotalSizeOffset = 16;
 constexpr std::size_t kPrefixSize = 28;  // magic, version, kind, total size, scalar size
 constexpr std::size_t kChecksumSize = 4;
 
 const char* kind_name(std::uint32_t kind) {
-  return kind == kKindParameters ? "actor-critic parameters" : kind == kKindAdam ? "Adam state" : "unknown kind";
+  switch (kind) {
+    case kKindParameters: return "actor-critic parameters";
+    case kKindAdam: return "Adam state";
+    case kKindRunningMeanStd: return "running mean/std statistics";
+  }
+  return "unknown kind";
 }
 
 constexpr std::array<std::uint32_t, 256> make_crc32c_table() {
@@ -390,6 +396,18 @@ void load_adam_state(Adam<S>& adam, ByteView bytes) {
   std::memcpy(first.data(), bytes.data() + reader.pos(), size * sizeof(S));
   std::memcpy(second.data(), bytes.data() + reader.pos() + size * sizeof(S), size * sizeof(S));
   adam.set_state(t, first, second);
+}
+
+Bytes seal(BufferKind kind, std::uint32_t scalar_bytes, ByteView body) {
+  Writer writer(static_cast<std::uint32_t>(kind), scalar_bytes);
+  writer.put_array(body.data(), static_cast<Index>(body.size()));
+  return writer.finish();
+}
+
+ByteView unseal(ByteView bytes, BufferKind expected, std::uint32_t* scalar_bytes) {
+  const std::uint32_t s = verify_prefix(bytes, static_cast<std::uint32_t>(expected));
+  if (scalar_bytes) *scalar_bytes = s;
+  return bytes.subspan(kPrefixSize, bytes.size() - kPrefixSize - kChecksumSize);
 }
 
 template Bytes save_parameters(const ActorCritic<float>&);

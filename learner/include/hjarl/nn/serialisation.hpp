@@ -5,7 +5,7 @@
 //   offset  bytes  field
 //   0       8      magic "HJARLNN\0"
 //   8       4      u32 format version (kFormatVersion)
-//   12      4      u32 kind: 1 = actor-critic parameters, 2 = Adam state
+//   12      4      u32 kind (BufferKind): 1 = actor-critic parameters, 2 = Adam state, 3 = running mean/std
 //   16      8      u64 total size of the buffer in bytes, checksum included
 //   24      4      u32 scalar size: 4 = IEEE-754 binary32 (float), 8 = binary64 (double)
 //   kind 1 (parameters):
@@ -18,6 +18,7 @@
 //   28      8      u64 number of parameters P
 //           8      i64 step count t
 //           2P*s   m then v
+//   kind 3 (hjarl_rl's RunningMeanStd, running_mean_std.hpp): its body, written through seal()
 //   last    4      u32 CRC-32C (Castagnoli) of every byte before it
 //
 // Loading checks, in this order, size of the fixed header, magic, version, declared size against the
@@ -35,6 +36,13 @@
 namespace hjarl::nn {
 
 inline constexpr std::uint32_t kFormatVersion = 1;
+
+// Every kind of buffer of the learner's state, one envelope. Values are part of the format: never renumber.
+enum class BufferKind : std::uint32_t {
+  actor_critic_parameters = 1,
+  adam_state = 2,
+  running_mean_std = 3,
+};
 
 enum class SerialisationProblem {
   truncated,              // shorter than its header says (or than any header)
@@ -83,5 +91,11 @@ Bytes save_adam_state(const Adam<S>& adam);
 // in the buffer: they belong to the experiment's configuration, from which the resumed run builds adam.
 template <class S>
 void load_adam_state(Adam<S>& adam, ByteView bytes);
+
+// The envelope alone, for the learner state kept outside hjarl_nn (normaliser statistics): seal() wraps a body
+// in the prefix and checksum; unseal() makes every check above but the architecture (the scalar size must be 4 or 8)
+// and returns the body, a view into bytes.
+Bytes seal(BufferKind kind, std::uint32_t scalar_bytes, ByteView body);
+ByteView unseal(ByteView bytes, BufferKind expected, std::uint32_t* scalar_bytes = nullptr);
 
 }  // namespace hjarl::nn

@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "hjarl/nn/eigen_types.hpp"
+#include "hjarl/nn/serialisation.hpp"
 
 namespace hjarl::rl {
 
@@ -91,6 +92,12 @@ class RunningMeanStd {
   Eigen::VectorXd mean_;
   Eigen::VectorXd m2_;
 };
+
+// The statistics as a sealed buffer (hjarl_nn's envelope, kind running_mean_std), to travel with the weights
+// and into checkpoints. Body: u64 dim, f64 count, f64 mean[dim], f64 M2[dim]. Loading throws
+// nn::SerialisationError on any corruption or inconsistency (malformed for a wrong body size or a negative count).
+nn::Bytes save_running_mean_std(const RunningMeanStd& rms);
+RunningMeanStd load_running_mean_std(nn::ByteView bytes);
 
 // Reward scaling of the PPO implementation details (gym's NormalizeReward): rewards are divided by the running
 // standard deviation of the discounted return G <- gamma G + r, tracked per environment and reset to 0 after the
