@@ -112,7 +112,6 @@ class Reader {
   }
   std::size_t pos() const { return pos_; }
   std::size_t remaining() const { return end_ - pos_; }
-  void skip(std::size_t n) { pos_ += n; }
 
  private:
   ByteView bytes_;
