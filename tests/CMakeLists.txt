@@ -27,3 +27,6 @@ foreach(suite sim:hjarl_sim nn:hjarl_nn rl:hjarl_rl)
     hjarl_test_suite(test_${folder} ${folder} ${library})
   endif()
 endforeach()
+# Multi-process: the tests start `hjarl-solver serve` as a separate process.
+hjarl_test_suite(test_service service hjarl_value_service)
+add_dependencies(test_service hjarl-solver)

@@ -47,6 +47,8 @@ void add_serve_command(CLI::App& app) {
   auto config = std::make_shared<std::string>();
   auto overrides = std::make_shared<std::vector<std::string>>();
   auto dds_options = std::make_shared<DdsCliOptions>();
+  auto chunk_kib = std::make_shared<int>(256);
+  cmd->add_option("--chunk-kib", *chunk_kib, "Snapshot chunk size in KiB")->check(CLI::Range(1, 4096));
   cmd->add_option("--dir,-d", *dir, "Folder of value functions (served: every one in it)")->required();
   cmd->add_option("--config,-c", *config, "Solve this config's value functions into --dir first (reusing solved ones)");
   cmd->add_option("--set", *overrides, "Override a config key");
@@ -70,7 +72,8 @@ void add_serve_command(CLI::App& app) {
       if (value_functions.empty())
         throw std::invalid_argument("serve: no value functions in " + *dir + " (give --config to solve some)");
       auto participant = make_participant(*dds_options, "solver");
-      service::ValueFunctionService svc(*participant, std::move(value_functions));
+      service::ValueFunctionService svc(*participant, std::move(value_functions),
+                                       {.snapshot_chunk_bytes = static_cast<std::size_t>(*chunk_kib) << 10});
       dds::Writer<msg::Heartbeat> heartbeat_writer(*participant, dds::topics::kHeartbeat, dds::TopicKind::status);
       std::signal(SIGINT, request_stop);
       std::signal(SIGTERM, request_stop);

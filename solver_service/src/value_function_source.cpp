@@ -38,6 +38,7 @@ LocalValueFunction::LocalValueFunction(const ValueFunction& vf)
     throw ValueQueryError(info_.name + ": system " + info_.system + " has " + std::to_string(system_->state_dim()) +
                           " states, the grid " + std::to_string(vf.grid.ndim()) + " dimensions");
   state_f_.resize(vf.grid.ndim());
+  has_levels_ = system_has_levels(info_.system);
 }
 
 const SystemModel& LocalValueFunction::system_at(std::optional<double> level) {
@@ -50,7 +51,7 @@ const SystemModel& LocalValueFunction::system_at(std::optional<double> level) {
 void LocalValueFunction::query(std::span<const double> states, const ValueQueryOptions& options,
                                ValueQueryResult& out) {
   const int nd = state_dim();
-  check_query(states, nd, options, system_has_levels(info_.system));
+  check_query(states, nd, options, has_levels_);
   const auto count = static_cast<std::int64_t>(states.size() / nd);
   out.state_dim = nd;
   out.values.resize(count);

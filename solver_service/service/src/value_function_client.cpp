@@ -67,11 +67,9 @@ void RemoteValueFunction::query(std::span<const double> states, const hj::ValueQ
     throw hj::ValueQueryError("no value-function service answers on domain " +
                               std::to_string(impl_->participant.domain_id()) + " (waited " +
                               seconds_text(impl_->timeout) + ")");
-  const auto id = requester.send(req);
-  if (!id) throw hj::ValueQueryError("query for " + info_.name + " could not be sent (the service is not reading)");
   auto& rep = impl_->reply;
-  // Replies to earlier, timed-out queries carry other identities and are dropped by receive().
-  if (!requester.receive(*id, rep, impl_->timeout))
+  // Queries are idempotent: resending covers a request lost to a service that restarted under us.
+  if (!requester.call(req, rep, impl_->timeout, impl_->timeout / 4))
     throw hj::ValueQueryError("no reply from the value-function service for " + info_.name + " within " +
                               seconds_text(impl_->timeout));
   if (rep.status() != kOk) throw hj::ValueQueryError("value-function service: " + rep.error());

@@ -39,7 +39,7 @@ struct ParticipantOptions {
   Transport transport = Transport::automatic;
   std::string profiles_file;   // an extra Fast DDS XML file to load (its default participant profile applies)
   // Participant liveliness when no XML profile sets it: peers that crash are dropped after this lease.
-  double lease_seconds = 5.0;
+  double lease_seconds = 3.0;
 };
 
 // Domain id from HJARL_DOMAIN_ID (0 when unset); throws std::invalid_argument when it is not 0..232.

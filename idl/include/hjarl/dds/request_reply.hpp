@@ -10,6 +10,7 @@
 #include <chrono>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <spdlog/spdlog.h>
 
@@ -50,9 +51,28 @@ class Requester {
     }
   }
 
-  bool call(const Request& request, Reply& reply, Clock::duration timeout) {
-    const auto id = send(request);
-    return id && receive(*id, reply, timeout);
+  // Sends `request` and waits for a reply, sending it again after `resend_after` (then twice as long, and so
+  // on) while none came: a request written while a restarted replier was still being discovered is lost
+  // (volatile topics do not replay), and a retry reaches the new one. For idempotent requests only; a reply to
+  // any of the copies is accepted. False when none arrived within `timeout`.
+  bool call(const Request& request, Reply& reply, Clock::duration timeout,
+            Clock::duration resend_after = Clock::duration::max()) {
+    const auto deadline = Clock::now() + timeout;
+    sent_.clear();
+    SampleInfo info;
+    for (;;) {
+      if (const auto id = send(request)) sent_.push_back(*id);
+      const auto now = Clock::now();
+      const auto attempt_end = deadline - now > resend_after ? now + resend_after : deadline;
+      for (;;) {
+        const auto left = attempt_end - Clock::now();
+        if (left <= Clock::duration::zero() || !replies_.take(reply, info, left)) break;
+        for (const auto& id : sent_)
+          if (info.related_sample_identity == id) return true;
+      }
+      if (Clock::now() >= deadline) return false;
+      if (resend_after < Clock::duration::max() / 2) resend_after *= 2;
+    }
   }
 
   const Writer<Request>& request_writer() const { return requests_; }
@@ -62,6 +82,7 @@ class Requester {
   std::string service_;
   Writer<Request> requests_;
   Reader<Reply> replies_;
+  std::vector<SampleIdentity> sent_;
 };
 
 template <class Request, class Reply>

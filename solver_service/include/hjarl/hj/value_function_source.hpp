@@ -84,6 +84,7 @@ class LocalValueFunction final : public ValueFunctionSource {
   ValueFunctionInfo info_;
   ValueInterpolator interpolator_;
   std::shared_ptr<const SystemModel> system_;
+  bool has_levels_ = false;
   std::map<double, std::shared_ptr<const SystemModel>> systems_by_level_;
   std::vector<float> state_f_;  // one state as float, for the input maps
 };
