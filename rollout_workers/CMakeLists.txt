@@ -12,3 +12,8 @@ target_include_directories(hjarl_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_include_directories(hjarl_sim SYSTEM PRIVATE ${SUNDIALS_INCLUDE_DIR})
 target_link_libraries(hjarl_sim PUBLIC hjarl_options hjarl_hj hjarl_common
   PRIVATE ${SUNDIALS_ARKODE_LIBRARY} ${SUNDIALS_NVECSERIAL_LIBRARY})
+
+# hjarl_worker: the rollout worker's loop (weights in, experience out) over the training channels.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/worker/CMakeLists.txt)
+  add_subdirectory(worker)
+endif()
