@@ -1,0 +1,115 @@
+#pragma once
+// N environments of one task stepped together, with contiguous env-major float buffers and auto-reset: what a
+// rollout worker runs and a learner's batch is made of.
+//
+//   VectorEnvironment venv(task, 64, worker_id * 64, resolver);
+//   venv.reset();                                   // every env draws its first state
+//   loop:
+//     policy(venv.observations()) -> venv.actions()         (N x action_dim)
+//     adversary(venv.observations()) -> venv.adversary_actions()   (kind external only; N x disturbance_dim)
+//     venv.step();
+//     venv.rewards(), terminated(), truncated(), final_observations(), episodes()
+//
+// Environment i draws from RandomStream::for_stream(task.seed, first_env_index + i) for its whole life (episode
+// after episode), so a worker's envs never share a stream and any machine can reproduce any env from the seed.
+//
+// After step(), for env i:
+//   final_observations()[i]  the observation the action led to (the last one of a finished episode: bootstrap
+//                            V of it on truncation, REFERENCE.md 4); for a running env a copy of observations()[i]
+//   observations()[i]        the observation the next action is taken from: the reset observation of a new
+//                            episode when env i's episode ended in this step
+//   rewards()[i], terminated()[i], truncated()[i], outcomes()[i] of this step
+//   episodes()[i]            valid where terminated or truncated: the finished episode's return (the sum of its
+//                            rewards, accumulated in double), length, outcome and disturbance level
+//
+// Value-function queries: for the game attackers (hj_attacker) every value function is queried once per step
+// for all N environments (QueryBatch): the attacker's value-function state is the leading part of the game
+// state, known before the step. The HJ worst-case sources (hj, hj_boltzmann, hj_uniform: the quadrotor) query
+// per environment: see VectorOptions::batch_queries.
+//
+// step() allocates nothing (after the first step, which sizes the query buffers).
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include "hjarl/sim/environment.hpp"
+#include "hjarl/sim/external_disturbance.hpp"
+#include "hjarl/sim/query_batch.hpp"
+#include "hjarl/sim/task_config.hpp"
+
+namespace hjarl::sim {
+
+struct EpisodeSummary {
+  double episode_return = 0.0;
+  int length = 0;
+  Outcome outcome = Outcome::running;
+  double disturbance_level = NAN;
+};
+
+struct VectorOptions {
+  // Batch the game attackers' value-function queries across the environments (one query per value function per
+  // step). The HJ worst-case sources of the quadrotor are not batched: they query at every physics substep
+  // from the state the previous substep reached, inside Environment::step, and each episode's level may be
+  // another value function, so a batch would need a split physics loop and a multi-function query.
+  bool batch_queries = true;
+};
+
+class VectorEnvironment {
+ public:
+  VectorEnvironment(const TaskConfig& task, int num_envs, std::uint64_t first_env_index, ValueFunctionResolver resolver,
+                    VectorOptions options = {});
+  VectorEnvironment(const VectorEnvironment&) = delete;
+  VectorEnvironment& operator=(const VectorEnvironment&) = delete;
+
+  int size() const { return n_; }
+  const EnvSpec& spec() const { return envs_.front()->spec(); }
+  int observation_dim() const { return obs_dim_; }
+  int action_dim() const { return act_dim_; }
+  int disturbance_dim() const { return dist_dim_; }
+
+  // Starts a new episode in every environment (streams continue: no episode is replayed).
+  void reset();
+  // One control step of every environment, then auto-reset of those whose episode ended. Throws
+  // std::logic_error before reset().
+  void step();
+
+  std::span<float> actions() { return actions_; }
+  // External adversary actions in [-1, 1] (kind external; empty otherwise), held for this step.
+  std::span<float> adversary_actions() { return adversary_actions_; }
+  std::span<const float> observations() const { return observations_; }
+  // The adversary's observation is the environment's observation (DisturbanceSpec::observation_dim).
+  std::span<const float> adversary_observations() const { return observations_; }
+  std::span<const float> final_observations() const { return final_observations_; }
+  std::span<const float> rewards() const { return rewards_; }
+  std::span<const std::uint8_t> terminated() const { return terminated_; }
+  std::span<const std::uint8_t> truncated() const { return truncated_; }
+  std::span<const Outcome> outcomes() const { return outcomes_; }
+  std::span<const EpisodeSummary> episodes() const { return episodes_; }
+  // Episodes finished since construction.
+  std::int64_t finished_episodes() const { return finished_; }
+
+  Environment& env(int i) { return *envs_.at(i); }
+  DisturbanceSource& disturbance(int i) { return *sources_.at(i); }
+  // The batches of the game attackers' queries (empty when not batched).
+  const std::vector<std::unique_ptr<QueryBatch>>& query_batches() const { return batches_; }
+
+ private:
+  int n_;
+  int obs_dim_ = 0, act_dim_ = 0, dist_dim_ = 0;
+  ValueFunctionCache value_functions_;
+  std::vector<std::unique_ptr<QueryBatch>> batches_;
+  std::vector<std::unique_ptr<Environment>> envs_;
+  std::vector<std::unique_ptr<DisturbanceSource>> sources_;
+  std::vector<ExternalDisturbance*> external_;  // sources_ as ExternalDisturbance (kind external), else empty
+  std::vector<RandomStream> streams_;
+  std::vector<float> actions_, adversary_actions_, observations_, final_observations_, rewards_;
+  std::vector<std::uint8_t> terminated_, truncated_;
+  std::vector<Outcome> outcomes_;
+  std::vector<EpisodeSummary> episodes_;
+  std::vector<double> returns_;  // running episode returns
+  std::int64_t finished_ = 0;
+  bool started_ = false;
+};
+
+}  // namespace hjarl::sim
