@@ -235,10 +235,13 @@ std::unique_ptr<DisturbanceSource> make_disturbance(const TaskConfig& task, cons
     case DisturbanceKind::scripted:
       return std::make_unique<ScriptedAttacker>(destinations(), c.turn_gain);
     case DisturbanceKind::hj_attacker: {
-      if (task.name == "reach_avoid_sig")
-        return std::make_unique<SigHjAttacker>(lookup(c.value_function_1v1, "task.disturbance.value_function_1v1"),
-                                               lookup(c.value_function_1v0, "task.disturbance.value_function_1v0"),
-                                               destinations(), std::isnan(c.flat_gradient) ? 1e-2 : c.flat_gradient);
+      if (task.name == "reach_avoid_sig") {
+        // Looked up in the order value_function_names() lists them (function arguments have no order).
+        hj::ValueFunctionSource& v1v1 = lookup(c.value_function_1v1, "task.disturbance.value_function_1v1");
+        hj::ValueFunctionSource& v1v0 = lookup(c.value_function_1v0, "task.disturbance.value_function_1v0");
+        return std::make_unique<SigHjAttacker>(v1v1, v1v0, destinations(),
+                                               std::isnan(c.flat_gradient) ? 1e-2 : c.flat_gradient);
+      }
       return std::make_unique<DubinsHjAttacker>(lookup(c.value_function_1v0, "task.disturbance.value_function_1v0"),
                                                 destinations(), std::isnan(c.flat_gradient) ? 1e-3 : c.flat_gradient,
                                                 c.turn_gain);

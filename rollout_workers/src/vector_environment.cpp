@@ -15,9 +15,10 @@ VectorEnvironment::VectorEnvironment(const TaskConfig& task, int num_envs, std::
   // One batch per value function the attackers ask, each attacker given its slot's view.
   std::map<std::string, QueryBatch*, std::less<>> batch_of;
   if (batch) {
-    const std::string key = "task.disturbance.value_function_1v0";
     for (const auto& name : task.disturbance.value_function_names()) {
       if (batch_of.count(name)) continue;
+      const char* key = name == task.disturbance.value_function_1v1 ? "task.disturbance.value_function_1v1"
+                                                                    : "task.disturbance.value_function_1v0";
       batches_.push_back(std::make_unique<QueryBatch>(value_functions_.get(name, key), n_));
       batch_of[name] = batches_.back().get();
     }
