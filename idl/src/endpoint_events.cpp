@@ -76,14 +76,23 @@ void ReaderEvents::on_liveliness_changed(fdds::DataReader*, const fdds::Liveline
   }
 }
 
+// Losses and rejections come in bursts of thousands: one line per second per endpoint says enough.
+bool ReaderEvents::time_to_report() {
+  const auto now = std::chrono::steady_clock::now();
+  if (now - last_report_ < std::chrono::seconds(1)) return false;
+  last_report_ = now;
+  return true;
+}
+
 void ReaderEvents::on_sample_lost(fdds::DataReader*, const fdds::SampleLostStatus& status) {
   counters_.samples_lost += status.total_count_change;
-  spdlog::warn("dds: {} sample(s) lost on {} ({} in all)", status.total_count_change, topic_, status.total_count);
+  if (time_to_report()) spdlog::warn("dds: sample(s) lost on {} ({} in all)", topic_, status.total_count);
 }
 
 void ReaderEvents::on_sample_rejected(fdds::DataReader*, const fdds::SampleRejectedStatus& status) {
   counters_.samples_rejected += status.total_count_change;
-  spdlog::warn("dds: {} sample(s) rejected on {} (resource limits)", status.total_count_change, topic_);
+  if (time_to_report())
+    spdlog::warn("dds: sample(s) rejected on {}: the reader's queue is full ({} in all)", topic_, status.total_count);
 }
 
 }  // namespace hjarl::dds

@@ -152,6 +152,7 @@ hj::ValueFunction download_snapshot(dds::Participant& participant, const msg::Va
       while (next_missing < have.size() && have[next_missing]) ++next_missing;
       if (next_missing == have.size()) break;
     }
+    requester.forget(*id);
     if (!have.empty() && next_missing == have.size()) break;
     if (++p.restarts > max_restarts)
       throw hj::ValueQueryError("snapshot of " + entry.name() + " stalled at chunk " + std::to_string(next_missing) +

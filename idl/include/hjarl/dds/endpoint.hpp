@@ -94,7 +94,8 @@ class Writer {
 template <class T>
 class Reader {
  public:
-  using Callback = std::function<void(const T&, const SampleInfo&)>;
+  // The sample may be moved or swapped from (the reader reuses the object for the next one).
+  using Callback = std::function<void(T&, const SampleInfo&)>;
 
   // Without a callback the reader is polled with take().
   Reader(Participant& participant, const std::string& topic_name, TopicKind kind, Callback on_sample = {})

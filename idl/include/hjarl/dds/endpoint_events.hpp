@@ -2,6 +2,7 @@
 // Listeners that make DDS's quiet events loud: matches, incompatible QoS, liveliness changes and lost or
 // rejected samples are logged (spdlog) and counted, never silent. Readers may also forward data to a callback.
 #include <atomic>
+#include <chrono>
 #include <functional>
 #include <mutex>
 #include <set>
@@ -63,8 +64,11 @@ class ReaderEvents final : public eprosima::fastdds::dds::DataReaderListener {
 
  private:
   std::string topic_;
+  bool time_to_report();
+
   std::function<void(eprosima::fastdds::dds::DataReader*)> on_data_;
   EndpointCounters counters_;
+  std::chrono::steady_clock::time_point last_report_{};
 };
 
 // Name of a QoS policy id (for the incompatible-QoS messages).

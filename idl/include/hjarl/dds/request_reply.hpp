@@ -7,8 +7,13 @@
 // the service's threads. Replies are written only once the requester's reply reader is matched: a request
 // can arrive before the service's reply writer has discovered that reader, and a volatile reply written
 // then would never reach it.
+#include <algorithm>
 #include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <mutex>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -24,7 +29,8 @@ class Requester {
   Requester(Participant& participant, const std::string& service)
       : service_(service),
         requests_(participant, service + "/request", TopicKind::request),
-        replies_(participant, service + "/reply", TopicKind::reply) {}
+        replies_(participant, service + "/reply", TopicKind::reply,
+                 [this](Reply& reply, const SampleInfo& info) { on_reply(reply, info); }) {}
 
   const std::string& service() const { return service_; }
   // Both directions matched with at least one replier.
@@ -42,13 +48,36 @@ class Requester {
 
   // Waits up to `timeout` for the next reply to `request`; replies to other requests are dropped. False on timeout.
   bool receive(const SampleIdentity& request, Reply& reply, Clock::duration timeout) {
-    const auto deadline = Clock::now() + timeout;
-    SampleInfo info;
-    for (;;) {
-      const auto left = deadline - Clock::now();
-      if (left <= Clock::duration::zero() || !replies_.take(reply, info, left)) return false;
-      if (info.related_sample_identity == request) return true;
-    }
+    return receive_any(std::span(&request, 1), reply, timeout) == 0;
+  }
+
+  // Waits for the next reply to any of `pending` (several requests in flight); its index, or -1 on timeout.
+  int receive_any(std::span<const SampleIdentity> pending, Reply& reply, Clock::duration timeout) {
+    std::unique_lock lock(mutex_);
+    int found = -1;
+    const auto ready = [&] {
+      for (auto it = ready_.begin(); it != ready_.end(); ++it)
+        for (std::size_t i = 0; i < pending.size(); ++i)
+          if (it->first == pending[i]) {
+            using std::swap;
+            swap(reply, it->second);
+            spare_.push_back(std::move(it->second));
+            ready_.erase(it);
+            found = static_cast<int>(i);
+            return true;
+          }
+      return false;
+    };
+    arrived_.wait_for(lock, timeout, ready);
+    return found;
+  }
+
+  // Forgets `request`: its replies that are here or still on their way are dropped.
+  void forget(const SampleIdentity& request) {
+    std::lock_guard lock(mutex_);
+    forgotten_.push_back(request);
+    if (forgotten_.size() > kMaxForgotten) forgotten_.pop_front();
+    std::erase_if(ready_, [&](const auto& r) { return r.first == request; });
   }
 
   // Sends `request` and waits for a reply, sending it again after `resend_after` (then twice as long, and so
@@ -59,30 +88,62 @@ class Requester {
             Clock::duration resend_after = Clock::duration::max()) {
     const auto deadline = Clock::now() + timeout;
     sent_.clear();
-    SampleInfo info;
+    bool answered = false;
     for (;;) {
       if (const auto id = send(request)) sent_.push_back(*id);
       const auto now = Clock::now();
       const auto attempt_end = deadline - now > resend_after ? now + resend_after : deadline;
-      for (;;) {
-        const auto left = attempt_end - Clock::now();
-        if (left <= Clock::duration::zero() || !replies_.take(reply, info, left)) break;
-        for (const auto& id : sent_)
-          if (info.related_sample_identity == id) return true;
+      if (receive_any(sent_, reply, attempt_end - Clock::now()) >= 0) {
+        answered = true;
+        break;
       }
-      if (Clock::now() >= deadline) return false;
+      if (Clock::now() >= deadline) break;
       if (resend_after < Clock::duration::max() / 2) resend_after *= 2;
     }
+    for (const auto& id : sent_) forget(id);
+    return answered;
   }
 
   const Writer<Request>& request_writer() const { return requests_; }
   const Reader<Reply>& reply_reader() const { return replies_; }
 
  private:
+  // Every requester of a service sees every reply on the shared reply topic. Replies are taken as they
+  // arrive, even while nobody waits: a reliable keep-all reader that is not drained fills up, and then its
+  // writer (the service) stalls for every client. Only replies to this requester's requests are kept (a
+  // reply can arrive before send() returns, so they are recognised by the request writer, not by a list
+  // of identities), except those of requests it has given up on.
+  void on_reply(Reply& reply, const SampleInfo& info) {
+    if (info.related_sample_identity.writer_guid() != requests_.guid()) return;
+    std::lock_guard lock(mutex_);
+    if (std::find(forgotten_.begin(), forgotten_.end(), info.related_sample_identity) != forgotten_.end()) return;
+    if (ready_.size() >= kMaxReady) {
+      spdlog::warn("dds: {}: {} replies nobody asked for yet; dropping the oldest", service_, ready_.size());
+      ready_.pop_front();
+    }
+    Reply slot;
+    if (!spare_.empty()) {
+      slot = std::move(spare_.back());
+      spare_.pop_back();
+    }
+    using std::swap;
+    swap(slot, reply);
+    ready_.emplace_back(info.related_sample_identity, std::move(slot));
+    arrived_.notify_all();
+  }
+
+  static constexpr std::size_t kMaxForgotten = 256;
+  static constexpr std::size_t kMaxReady = 4096;
+
   std::string service_;
   Writer<Request> requests_;
-  Reader<Reply> replies_;
+  std::mutex mutex_;
+  std::condition_variable arrived_;
+  std::deque<SampleIdentity> forgotten_;            // requests whose late replies are dropped
+  std::deque<std::pair<SampleIdentity, Reply>> ready_;  // replies not yet received
+  std::vector<Reply> spare_;                         // reply objects to reuse (their buffers keep capacity)
   std::vector<SampleIdentity> sent_;
+  Reader<Reply> replies_;  // last: its listener uses the members above and must go first
 };
 
 template <class Request, class Reply>
