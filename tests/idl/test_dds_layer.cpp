@@ -132,6 +132,38 @@ TEST(DdsLayer, RepliesReachOnlyTheirRequester) {
   server.join();
 }
 
+// Every requester's reader sees every reply; one that never asks must not fill up and stall the replier
+// (a reliable keep-all reader that is not drained blocks its writer for everyone).
+TEST(DdsLayer, IdleRequesterDoesNotStallTheOthers) {
+  Participant service(isolated("service")), busy(isolated("busy")), idle(isolated("idle"));
+  Replier<msg::ValueQueryRequest, msg::ValueQueryReply> replier(service, "t/idle");
+  Requester<msg::ValueQueryRequest, msg::ValueQueryReply> active(busy, "t/idle"), silent(idle, "t/idle");
+  std::atomic<bool> stop{false};
+  std::thread server([&] {
+    msg::ValueQueryRequest req;
+    msg::ValueQueryReply rep;
+    SampleIdentity id;
+    while (!stop)
+      if (replier.take_request(req, id, 50ms)) {
+        rep.request_id(req.request_id());
+        replier.reply(id, rep);
+      }
+  });
+  ASSERT_TRUE(active.wait_for_service(5s));
+  ASSERT_TRUE(silent.wait_for_service(5s));
+  int answered = 0;
+  for (std::uint64_t k = 0; k < 1000; ++k) {  // well past the reply queue's 256 samples
+    msg::ValueQueryRequest q;
+    q.request_id(k);
+    msg::ValueQueryReply rep;
+    if (!active.call(q, rep, 3s)) break;
+    answered += rep.request_id() == k;
+  }
+  stop = true;
+  server.join();
+  EXPECT_EQ(answered, 1000);
+}
+
 TEST(DdsLayer, RequestWithoutServiceTimesOut) {
   Participant c(isolated("lonely"));
   Requester<msg::ValueQueryRequest, msg::ValueQueryReply> r(c, "t/nobody");
