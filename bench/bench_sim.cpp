@@ -6,6 +6,7 @@
 // otherwise, and for Dubins and the quadrotor, coarse grids solved here (see the log line printed at start).
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -22,6 +23,8 @@
 #include "hjarl/sim/quadrotor.hpp"
 #include "hjarl/sim/reach_avoid_dubins.hpp"
 #include "hjarl/sim/reach_avoid_sig.hpp"
+#include "hjarl/sim/task_config.hpp"
+#include "hjarl/sim/vector_environment.hpp"
 
 namespace {
 
@@ -187,6 +190,42 @@ void BM_Pendulum(benchmark::State& state) {
   run(state, env, nullptr, 0.0f);
 }
 BENCHMARK(BM_Pendulum);
+
+// VectorEnvironment of the shipped game task (configs/envs/sig_game.yaml, HJ attacker), N = 64 envs, with the
+// attacker's value-function queries batched (one query per value function per step, Arg 1) or per env (Arg 0).
+// Items are env steps. The value functions are local here, so batching saves no round trips, only calls.
+void BM_VectorSigHj(benchmark::State& state) {
+  const auto root = std::filesystem::path(__FILE__).parent_path().parent_path();
+  const TaskConfig task = load_task_config((root / "configs/envs/sig_game.yaml").string());
+  const auto resolver = [](const std::string& name) -> std::shared_ptr<hj::ValueFunctionSource> {
+    if (name == "sig_1v1") return std::make_shared<hj::LocalValueFunction>(sig_1v1());
+    if (name == "sig_1v0") return std::make_shared<hj::LocalValueFunction>(sig_1v0());
+    return nullptr;
+  };
+  constexpr int kEnvs = 64;
+  VectorEnvironment venv(task, kEnvs, 0, resolver, VectorOptions{state.range(0) != 0});
+  const LinearPolicy policy(venv.spec(), 0.0f);
+  const int od = venv.observation_dim(), ad = venv.action_dim();
+  venv.reset();
+  for (auto _ : state) {
+    const auto obs = venv.observations();
+    const auto act = venv.actions();
+    for (int i = 0; i < kEnvs; ++i)
+      for (int j = 0; j < ad; ++j) {
+        float v = policy.b[j];
+        for (int k = 0; k < od; ++k) v += policy.w[j * od + k] * obs[i * od + k];
+        act[i * ad + j] = std::clamp(v, -1.0f, 1.0f);
+      }
+    venv.step();
+    benchmark::DoNotOptimize(venv.rewards().data());
+  }
+  state.SetItemsProcessed(state.iterations() * kEnvs);
+  state.counters["env_steps_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations() * kEnvs), benchmark::Counter::kIsRate);
+  state.counters["episodes"] = static_cast<double>(venv.finished_episodes());
+  state.SetLabel(state.range(0) ? "batched queries" : "per-env queries");
+}
+BENCHMARK(BM_VectorSigHj)->Arg(1)->Arg(0);
 
 // N quadrotors stacked into one ODE of 13 N states: what one integrator call costs per body, to see whether
 // batching a worker's environments amortises SUNDIALS' per-call overhead.
