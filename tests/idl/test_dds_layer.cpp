@@ -12,6 +12,7 @@
 #include "hjarl/dds/endpoint.hpp"
 #include "hjarl/dds/message_types.hpp"
 #include "hjarl/dds/request_reply.hpp"
+#include "../support/test_domain.hpp"
 
 namespace hjarl::dds {
 namespace {
@@ -21,7 +22,7 @@ using namespace std::chrono_literals;
 // A domain of this test process alone, so suites running side by side never hear each other.
 ParticipantOptions isolated(const char* name, Transport transport = Transport::automatic) {
   ParticipantOptions o;
-  o.domain_id = 100 + static_cast<int>(getpid() % 120);
+  o.domain_id = testing::exclusive_test_domain();
   o.name = name;
   o.transport = transport;
   return o;

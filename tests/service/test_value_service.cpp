@@ -24,6 +24,7 @@
 #include "hjarl/service/value_function_client.hpp"
 #include "hjarl/service/value_function_service.hpp"
 #include "hjarl/service/wire.hpp"
+#include "../support/test_domain.hpp"
 #include "service_process.hpp"
 
 namespace hjarl::service {
@@ -59,7 +60,7 @@ value_functions:
     time: {horizon: 0.1}
 )";
 
-int test_domain() { return 100 + static_cast<int>((getpid() + 61) % 120); }
+int test_domain() { return testing::exclusive_test_domain(); }
 
 class ValueService : public ::testing::Test {
  protected:
@@ -352,7 +353,8 @@ TEST_F(ValueService, SnapshotResumesAfterAStallAndRefusesADamagedChunk) {
   const auto vf = file("sig_1v1");
   const auto entry = catalog_entry(vf);
   dds::ParticipantOptions o;
-  o.domain_id = test_domain() + 1;
+  static const int fake_domain = testing::claim_test_domain();  // away from the real service
+  o.domain_id = fake_domain;
   o.name = "fake-service";
   dds::Participant fake(o);
   o.name = "client";
