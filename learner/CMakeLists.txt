@@ -10,8 +10,19 @@ target_link_libraries(hjarl_nn PUBLIC hjarl_options Eigen3::Eigen)
 # would only add barriers, and a TU-dependent choice would make the same template differ between TUs.
 target_compile_definitions(hjarl_nn PUBLIC EIGEN_DONT_PARALLELIZE)
 
-# hjarl_rl: PPO, GAE, running normalisers (the DDS-free numerics of learning).
+# hjarl_rl: PPO, GAE, running normalisers, the learner and the channels it talks through (no DDS: the lead's
+# hjarl_dds implements the same interfaces).
 file(GLOB HJARL_RL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/rl/*.cpp)
 add_library(hjarl_rl ${HJARL_RL_SOURCES})
 target_include_directories(hjarl_rl PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(hjarl_rl PUBLIC hjarl_nn)
+target_link_libraries(hjarl_rl PUBLIC hjarl_nn Threads::Threads PRIVATE nlohmann_json::nlohmann_json)
+
+# `hjarl train`: the learner and W rollout workers in one process over the in-process channels.
+if(TARGET hjarl_worker)
+  file(GLOB HJARL_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/app/*.cpp)
+  add_executable(hjarl ${HJARL_APP_SOURCES})
+  target_link_libraries(hjarl PRIVATE hjarl_worker hjarl_rl hjarl_hj CLI11::CLI11 spdlog::spdlog)
+endif()
+
+# The same channels over DDS (hjarl-learner, hjarl-worker, hjarl-monitor).
+add_subdirectory(dds)

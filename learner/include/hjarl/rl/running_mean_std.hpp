@@ -7,6 +7,7 @@
 // Statistics in double whatever the sample type. Merging is associative, so workers' statistics combine.
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <stdexcept>
 
 #include "hjarl/nn/eigen_types.hpp"
@@ -64,6 +65,14 @@ class RunningMeanStd {
     mean_ = mean;
     m2_ = m2;
   }
+  // The same from raw little-endian float64 arrays of dim() entries each (any alignment: a view into a received
+  // buffer), into the existing storage: allocates nothing, so a worker takes each broadcast's statistics in place.
+  void set_state(double count, const void* mean, const void* m2) {
+    if (!(count >= 0)) throw std::invalid_argument("RunningMeanStd::set_state: negative or NaN count");
+    count_ = count;
+    std::memcpy(mean_.data(), mean, sizeof(double) * static_cast<std::size_t>(dim()));
+    std::memcpy(m2_.data(), m2, sizeof(double) * static_cast<std::size_t>(dim()));
+  }
 
   // x <- clip((x - mean) / sqrt(var + epsilon), -clip, clip) in place, column per sample (gym's defaults:
   // epsilon 1e-8, clip 10). Allocates nothing.
@@ -98,6 +107,8 @@ class RunningMeanStd {
 // nn::SerialisationError on any corruption or inconsistency (malformed for a wrong body size or a negative count).
 nn::Bytes save_running_mean_std(const RunningMeanStd& rms);
 RunningMeanStd load_running_mean_std(nn::ByteView bytes);
+// The same into existing statistics of the buffer's dimension (architecture_mismatch otherwise). Allocates nothing.
+void load_running_mean_std(nn::ByteView bytes, RunningMeanStd& into);
 
 // Reward scaling of the PPO implementation details (gym's NormalizeReward): rewards are divided by the running
 // standard deviation of the discounted return G <- gamma G + r, tracked per environment and reset to 0 after the
@@ -128,6 +139,13 @@ class RewardScaler {
 
   const RunningMeanStd& statistics() const { return return_rms_; }
   RunningMeanStd& statistics() { return return_rms_; }
+  // The per-environment discounted returns G (checkpoints restore them with the statistics).
+  const Eigen::VectorXd& discounted_returns() const { return discounted_return_; }
+  void set_discounted_returns(const Eigen::VectorXd& g) {
+    if (g.size() != discounted_return_.size()) throw std::invalid_argument("RewardScaler: wrong env count");
+    discounted_return_ = g;
+  }
+  double gamma() const { return gamma_; }
 
  private:
   double gamma_ = 0.99;

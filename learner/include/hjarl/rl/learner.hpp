@@ -1,0 +1,160 @@
+#pragma once
+// The learner: collects experience from any number of rollout workers through an ExperienceSource, keeps the
+// batches of the current policy version only, runs one PPO update per full on-policy batch, and publishes the
+// new weights (version + 1) and a statistics sample after every update. No DDS here: `hjarl train` wires it
+// to in-process channels, hjarl-learner to DDS ones (channels.hpp).
+//
+// One update, read top to bottom as CleanRL's loop (update(), learner.cpp):
+//   1. receive batches until num_envs x num_steps steps of version v are in (REFERENCE.md 4: the paper's game
+//      runs 4 envs x 2048 steps). Batches of an older version are dropped and counted (stale_steps_dropped);
+//      malformed ones, those of another run and those that would overfill the batch are dropped and counted too.
+//   2. order the batches by (sender_id, batch_sequence), so the same experience gives the same buffer whatever
+//      order the threads delivered it in, and lay them side by side as the T x E rollout buffer.
+//   3. normalise observations with the statistics of version v (the ones the workers acted with; they travel
+//      in the weights message), scale rewards, bootstrap V(s'_t) on truncation (gae.hpp), GAE, ppo_update.
+//   4. merge the batch's raw observations into the running statistics (used from version v + 1 on).
+//   5. publish weights v + 1 and stats.
+//
+// Checkpoints (save_checkpoint): a folder checkpoint_dir/update_<N>/ with the parameters, both Adam states,
+// the normaliser statistics, the reward scaler, the shuffling engine's state, the counters and anything the
+// caller adds (the in-process runner adds each worker's state); written under a temporary name, fsynced,
+// renamed, and only then named by checkpoint_dir/latest (itself replaced by rename), so a crash leaves either
+// the previous or the new checkpoint, never a torn one. resume() restores all of it: with the same seeds and
+// worker count the continued run computes exactly what the uninterrupted one would have.
+#include <chrono>
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "hjarl/nn/actor_critic.hpp"
+#include "hjarl/rl/channels.hpp"
+#include "hjarl/rl/ppo.hpp"
+#include "hjarl/rl/running_mean_std.hpp"
+
+namespace hjarl::rl {
+
+// The training algorithms of the paper that need no adversary network (RARL and RAP add adversary roles).
+inline constexpr std::string_view kAlgorithms[] = {"ppo", "ppo_random", "hjarl"};
+
+struct LearnerConfig {
+  std::string algorithm = "ppo";     // one of kAlgorithms; names the run in stats, decides nothing here
+  std::string run_id = "run";        // batches of another run are dropped
+  std::string sender_id = "learner";
+  std::uint64_t seed = 1;            // initial weights and minibatch shuffling
+  std::int64_t num_envs = 1;         // E: environments over all workers
+  std::int64_t num_steps = 2048;     // T: steps per environment per update
+  std::int64_t total_steps = 1'000'000;  // the run stops after ceil(total_steps / (E T)) updates
+  nn::ActorCriticSpec network;       // obs_dim and act_dim are the task's
+  double log_std_init = 0.0;         // CleanRL 0; the paper's quadrotor -0.5
+  PpoConfig ppo;
+  bool normalize_observations = false;  // running mean/std of observations (travels with the weights)
+  double observation_clip = 10.0;
+  double reward_scale = 1.0;            // rewards are multiplied by this before the PPO update
+  bool normalize_rewards = false;       // then divided by the running std of the discounted return (RewardScaler)
+  std::int64_t checkpoint_every = 0;    // updates between checkpoints; 0: only when run() ends
+  std::filesystem::path checkpoint_dir; // empty: no checkpoints
+  int keep_checkpoints = 2;             // older update_<N> folders are removed
+  std::vector<double> level_edges;      // bins of the HJ level histogram in stats; empty: no histogram
+  std::chrono::milliseconds receive_timeout{200};  // how often a waiting learner checks its stop flag
+  double worker_timeout_seconds = 30.0; // a worker counts as alive while its last batch is younger than this
+
+  std::int64_t steps_per_update() const { return num_envs * num_steps; }
+  std::int64_t num_updates() const { return (total_steps + steps_per_update() - 1) / steps_per_update(); }
+  // Throws std::invalid_argument naming the first field out of range.
+  void validate() const;
+};
+
+// What a checkpoint folder holds besides the learner's own files: named byte buffers (file name -> bytes).
+using CheckpointExtras = std::map<std::string, nn::Bytes>;
+
+class Learner {
+ public:
+  // Builds the networks (orthogonal initialisation from config.seed) and the optimisers.
+  Learner(LearnerConfig config, WeightsPublisher& weights, ExperienceSource& experience, StatsSink& stats);
+
+  // Restores a checkpoint: `path` is a checkpoint folder or a checkpoint_dir holding `latest`. The run's shape
+  // (algorithm, seed, E, T, network, normalisation) must be the checkpoint's; throws std::runtime_error naming
+  // the first difference or the unreadable file.
+  void resume(const std::filesystem::path& path);
+  // The extras of the checkpoint restored by resume() (e.g. the workers' states).
+  const CheckpointExtras& resumed_extras() const { return resumed_extras_; }
+
+  // Publishes the current weights as version(). Call once before workers need them (fresh or resumed).
+  void publish_weights();
+  // Asked while waiting for experience (every receive_timeout): true stops the wait.
+  using StopPredicate = std::function<bool()>;
+  // Steps 1-5 above. Returns false, without updating, when stop() turned true while waiting.
+  bool update(const StopPredicate& stop = {});
+  bool done() const { return update_ >= config_.num_updates(); }
+
+  // publish_weights(), then update() until done() or stop(), with a checkpoint every checkpoint_every updates
+  // and one at the end (when checkpoint_dir is set and an update was made). Returns the updates made in this call.
+  std::int64_t run(const StopPredicate& stop = {});
+
+  // Writes checkpoint_dir/update_<N> (N = updates()) as described above and returns its path. The extras
+  // callback, when set, is asked for its buffers at that moment (with the version just published).
+  std::filesystem::path save_checkpoint();
+  void set_checkpoint_extras(std::function<CheckpointExtras(std::uint64_t version)> extras) {
+    extras_ = std::move(extras);
+  }
+
+  const LearnerConfig& config() const { return config_; }
+  const nn::ActorCritic<float>& model() const { return model_; }
+  const RunningMeanStd& observation_statistics() const { return obs_rms_; }
+  std::uint64_t version() const { return version_; }
+  std::int64_t updates() const { return update_; }
+  std::int64_t total_steps() const { return total_steps_; }
+  std::uint64_t stale_steps_dropped() const { return stale_steps_dropped_; }
+  std::uint64_t rejected_batches() const { return rejected_batches_; }
+  std::uint64_t surplus_steps_dropped() const { return surplus_steps_dropped_; }
+  const LearnerStatsData& last_stats() const { return last_stats_; }
+  // The weights message of the current version (what publish_weights() sends).
+  PolicyWeightsMessage weights_message() const;
+
+ private:
+  // Why a batch is not used; empty when it is usable.
+  std::string reject_reason(const ExperienceBatchData& batch) const;
+  void fill_buffer(const std::vector<ExperienceBatchData>& batches);
+  void fill_stats(const PpoStats& ppo, const std::vector<ExperienceBatchData>& batches, double wait_seconds,
+                  double update_seconds, double lag_sum, std::int64_t lag_count, const LearningRates& rates);
+
+  LearnerConfig config_;
+  WeightsPublisher& weights_;
+  ExperienceSource& experience_;
+  StatsSink& stats_;
+
+  nn::ActorCritic<float> model_;
+  PpoOptimiser<float> optimiser_;
+  RolloutBuffer<float> buffer_;
+  PpoWorkspace<float> workspace_;
+  nn::ActorCriticWorkspace<float> bootstrap_ws_;
+  std::mt19937_64 rng_;
+  RunningMeanStd obs_rms_;
+  RewardScaler reward_scaler_;
+  nn::Matrix<float> raw_obs_;  // the batch's raw observations (obs_dim x E T), for the statistics
+
+  std::uint64_t version_ = 0;
+  std::int64_t update_ = 0;
+  std::int64_t total_steps_ = 0;
+  std::uint64_t stale_steps_dropped_ = 0;
+  std::uint64_t rejected_batches_ = 0;
+  std::uint64_t surplus_steps_dropped_ = 0;
+  double elapsed_before_ = 0.0;  // seconds of training before this process (resumed runs)
+  std::int64_t steps_at_start_ = 0;
+  std::chrono::steady_clock::time_point started_;
+  std::map<std::string, std::chrono::steady_clock::time_point> last_seen_;  // worker id -> last batch
+  std::vector<EpisodeSummaryData> episodes_since_update_;
+  LearnerStatsData last_stats_;
+  std::function<CheckpointExtras(std::uint64_t)> extras_;
+  CheckpointExtras resumed_extras_;
+};
+
+// File helpers shared with the policy export: writes bytes to path through a temporary file, fsync and rename.
+void write_file_atomically(const std::filesystem::path& path, nn::ByteView bytes);
+nn::Bytes read_file(const std::filesystem::path& path);
+
+}  // namespace hjarl::rl

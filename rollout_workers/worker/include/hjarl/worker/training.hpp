@@ -1,0 +1,91 @@
+#pragma once
+// `hjarl train` as a library: one experiment's YAML read into typed structs, and the all-in-one run (the learner
+// and W rollout workers as threads of one process, over the in-process channels of channels.hpp), the
+// deterministic evaluation of a policy, and the policy export. The executable (learner/app) only parses the
+// command line and prints.
+//
+// Configuration (configs/train/*.yaml), every key typed and checked, unknown keys are errors:
+//   run:        name, seed, total_steps, workers, output_dir, checkpoint_every, keep_checkpoints, queue_capacity,
+//               value_function_dir (results/value_functions), solve_config (configs/sig_game.yaml, named in the
+//               error when a value function is missing), resend_after_seconds
+//   algorithm:  ppo | ppo_random | hjarl (decides the default disturbance: none, random, the task's HJ one)
+//   task:       hjarl_sim's task section (task_config.hpp) without `seed` (run.seed is the one seed); without a
+//               disturbance section the algorithm's default is used
+//   rollout:    num_envs (over all workers; a multiple of run.workers), num_steps
+//   policy:     actor_hidden, critic_hidden, activation (tanh | relu), log_std_init, normalize_observations,
+//               observation_clip, normalize_rewards, reward_scale
+//   ppo:        PpoConfig's fields by their names (learning_rate, ..., target_kl_factor, adam_eps)
+//   evaluation: episodes (0: none), seed (the deterministic policy against the training task's disturbance)
+//   stats:      level_edges
+#include <atomic>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "hjarl/common/config.hpp"
+#include "hjarl/rl/learner.hpp"
+#include "hjarl/sim/task_config.hpp"
+
+namespace hjarl::worker {
+
+struct EvaluationConfig {
+  int episodes = 0;
+  std::uint64_t seed = 12345;  // against the training task's disturbance, from streams of this seed
+};
+
+struct TrainConfig {
+  std::string name = "run";
+  int workers = 1;
+  std::filesystem::path output_dir;   // checkpoints/, stats.jsonl, policy/
+  std::size_t queue_capacity = 0;     // experience batches; 0: 2 x workers
+  double resend_after_seconds = 0.0;
+  std::string value_function_dir = "results/value_functions";
+  std::string solve_config = "configs/sig_game.yaml";
+  rl::LearnerConfig learner;          // network dims filled from the task
+  sim::TaskConfig task;
+  EvaluationConfig evaluation;
+
+  int envs_per_worker() const { return static_cast<int>(learner.num_envs / workers); }
+};
+
+// Reads the whole document (after the caller applied --set overrides) and checks that every key was used.
+// Throws config::ConfigError naming the key.
+TrainConfig read_train_config(const config::Document& doc);
+
+struct EvaluationResult {
+  int episodes = 0;
+  double return_mean = 0, return_std = 0, length_mean = 0;
+  std::vector<rl::NamedValue> outcome_rates;
+};
+
+// Deterministic evaluation: the mean action mu(s) (observations normalised with `obs_rms` when given), episodes
+// one after another in one environment drawing from RandomStream::for_stream(seed, 0).
+EvaluationResult evaluate_policy(const sim::TaskConfig& task, sim::ValueFunctionResolver resolver,
+                                 const nn::ActorCritic<float>& model, const rl::RunningMeanStd* obs_rms,
+                                 double observation_clip, int episodes, std::uint64_t seed);
+
+// Writes dir/policy.hjnn (hjarl_nn parameters), dir/observation_normalizer.hjnn (when normalising) and
+// dir/manifest.json (task, dims, action bounds, version, steps, files), each atomically.
+void export_policy(const std::filesystem::path& dir, const TrainConfig& config, const rl::Learner& learner);
+
+struct TrainResult {
+  std::filesystem::path checkpoint;  // the last checkpoint folder
+  std::filesystem::path stats_log;   // JSON lines, one LearnerStats per update
+  std::filesystem::path policy_dir;
+  rl::LearnerStatsData last_stats;
+  std::optional<EvaluationResult> evaluation;
+  double wall_seconds = 0;
+  std::int64_t updates = 0;          // made by this call
+};
+
+// The learner on the calling thread and config.workers worker threads; stops early when *stop turns true
+// (then checkpoints). `resume`: a checkpoint folder or directory (Learner::resume), whose worker states are
+// restored too. `progress` (optional) receives every stats sample besides the JSON-lines log.
+TrainResult train_in_process(const TrainConfig& config, const std::optional<std::filesystem::path>& resume,
+                             rl::StatsSink* progress, const std::atomic<bool>* stop);
+
+// One stats sample as a JSON object (the log line).
+std::string stats_to_json_line(const rl::LearnerStatsData& stats);
+
+}  // namespace hjarl::worker
