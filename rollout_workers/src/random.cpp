@@ -16,6 +16,14 @@ RandomStream RandomStream::for_stream(std::uint64_t run_seed, std::uint64_t inde
   return r;
 }
 
+RandomStream RandomStream::from_state(const std::array<std::uint64_t, 4>& state) {
+  if ((state[0] | state[1] | state[2] | state[3]) == 0)
+    throw std::invalid_argument("RandomStream::from_state: the all-zero state is not a xoshiro256** state");
+  RandomStream r;
+  r.s_ = state;
+  return r;
+}
+
 void RandomStream::jump() {
   static constexpr std::uint64_t kJump[] = {0x180ec6d33cfd0abaull, 0xd5a61266f0c9392cull, 0xa9582618e03fc9aaull,
                                             0x39abdc4529b1661cull};

@@ -42,6 +42,13 @@ VectorEnvironment::VectorEnvironment(const TaskConfig& task, int num_envs, std::
   obs_dim_ = s.observation.dim();
   act_dim_ = s.action.dim();
   dist_dim_ = s.adversary.disturbance.dim();
+  streams_at_reset_ = streams_;
+  episode_actions_.resize(n_);
+  episode_adversary_actions_.resize(n_);
+  for (int i = 0; i < n_; ++i) {
+    episode_actions_[i].reserve(static_cast<std::size_t>(s.max_steps) * act_dim_);
+    if (!external_.empty()) episode_adversary_actions_[i].reserve(static_cast<std::size_t>(s.max_steps) * dist_dim_);
+  }
   actions_.assign(static_cast<std::size_t>(n_) * act_dim_, 0.0f);
   if (!external_.empty()) adversary_actions_.assign(static_cast<std::size_t>(n_) * dist_dim_, 0.0f);
   observations_.assign(static_cast<std::size_t>(n_) * obs_dim_, 0.0f);
@@ -55,10 +62,7 @@ VectorEnvironment::VectorEnvironment(const TaskConfig& task, int num_envs, std::
 }
 
 void VectorEnvironment::reset() {
-  for (int i = 0; i < n_; ++i) {
-    envs_[i]->reset(streams_[i], std::span<float>(observations_).subspan(std::size_t(i) * obs_dim_, obs_dim_));
-    returns_[i] = 0.0;
-  }
+  for (int i = 0; i < n_; ++i) start_episode(i);
   final_observations_ = observations_;  // same size: no allocation
   std::fill(terminated_.begin(), terminated_.end(), 0);
   std::fill(truncated_.begin(), truncated_.end(), 0);
@@ -79,7 +83,13 @@ void VectorEnvironment::step() {
   const std::span<float> obs(observations_), final_obs(final_observations_);
   for (int i = 0; i < n_; ++i) {
     const std::size_t o = std::size_t(i) * obs_dim_;
-    const StepResult r = envs_[i]->step(actions.subspan(std::size_t(i) * act_dim_, act_dim_), obs.subspan(o, obs_dim_));
+    const auto a = actions.subspan(std::size_t(i) * act_dim_, act_dim_);
+    const StepResult r = envs_[i]->step(a, obs.subspan(o, obs_dim_));
+    episode_actions_[i].insert(episode_actions_[i].end(), a.begin(), a.end());
+    if (!external_.empty()) {
+      const auto d = std::span<const float>(adversary_actions_).subspan(std::size_t(i) * dist_dim_, dist_dim_);
+      episode_adversary_actions_[i].insert(episode_adversary_actions_[i].end(), d.begin(), d.end());
+    }
     returns_[i] += r.reward;
     rewards_[i] = static_cast<float>(r.reward);
     terminated_[i] = r.terminated;
@@ -89,10 +99,77 @@ void VectorEnvironment::step() {
     if (r.terminated || r.truncated) {
       episodes_[i] = {returns_[i], envs_[i]->steps(), r.info.outcome, r.info.disturbance_level};
       ++finished_;
-      returns_[i] = 0.0;
-      envs_[i]->reset(streams_[i], obs.subspan(o, obs_dim_));
+      start_episode(i);
     }
   }
+}
+
+void VectorEnvironment::start_episode(int i) {
+  streams_at_reset_[i] = streams_[i];
+  episode_actions_[i].clear();  // keeps the capacity
+  episode_adversary_actions_[i].clear();
+  returns_[i] = 0.0;
+  envs_[i]->reset(streams_[i], std::span<float>(observations_).subspan(std::size_t(i) * obs_dim_, obs_dim_));
+}
+
+VectorEnvironmentState VectorEnvironment::save_state() const {
+  if (!started_) throw std::logic_error("VectorEnvironment: save_state() before reset()");
+  VectorEnvironmentState s;
+  for (int i = 0; i < n_; ++i) s.streams_at_reset.push_back(streams_at_reset_[i].state());
+  s.actions = episode_actions_;
+  if (!external_.empty()) s.adversary_actions = episode_adversary_actions_;
+  s.finished_episodes = finished_;
+  return s;
+}
+
+void VectorEnvironment::restore_state(const VectorEnvironmentState& s) {
+  const auto n = static_cast<std::size_t>(n_);
+  if (s.streams_at_reset.size() != n || s.actions.size() != n || s.adversary_actions.size() != (external_.empty() ? 0 : n))
+    throw std::invalid_argument("VectorEnvironment::restore_state: the state holds " +
+                                std::to_string(s.streams_at_reset.size()) + " streams, " + std::to_string(s.actions.size()) +
+                                " action lists and " + std::to_string(s.adversary_actions.size()) +
+                                " adversary action lists; this one has " + std::to_string(n_) + " environments" +
+                                (external_.empty() ? " and no external adversary" : " with external adversaries"));
+  const std::size_t max_steps = static_cast<std::size_t>(spec().max_steps);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t steps = s.actions[i].size() / act_dim_;
+    if (s.actions[i].size() % act_dim_ != 0 || steps >= max_steps ||
+        (!external_.empty() && s.adversary_actions[i].size() != steps * dist_dim_))
+      throw std::invalid_argument("VectorEnvironment::restore_state: environment " + std::to_string(i) + " has " +
+                                  std::to_string(s.actions[i].size()) + " action entries (" + std::to_string(act_dim_) +
+                                  " per step, fewer than " + std::to_string(max_steps) + " steps) and " +
+                                  (external_.empty() ? std::string("no") : std::to_string(s.adversary_actions[i].size())) +
+                                  " adversary action entries");
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    streams_[i] = RandomStream::from_state(s.streams_at_reset[i]);
+    start_episode(static_cast<int>(i));
+    const std::span<float> obs = std::span<float>(observations_).subspan(i * obs_dim_, obs_dim_);
+    const std::size_t steps = s.actions[i].size() / act_dim_;
+    for (std::size_t k = 0; k < steps; ++k) {
+      const auto a = std::span<const float>(s.actions[i]).subspan(k * act_dim_, act_dim_);
+      if (!external_.empty()) {
+        const auto d = std::span<const float>(s.adversary_actions[i]).subspan(k * dist_dim_, dist_dim_);
+        external_[i]->set_action(d);
+        episode_adversary_actions_[i].insert(episode_adversary_actions_[i].end(), d.begin(), d.end());
+      }
+      // A batched attacker finds no prefetched state here and queries its value function directly: same answer.
+      const StepResult r = envs_[i]->step(a, obs);
+      episode_actions_[i].insert(episode_actions_[i].end(), a.begin(), a.end());
+      returns_[i] += r.reward;
+      if (r.terminated || r.truncated)
+        throw std::runtime_error("VectorEnvironment::restore_state: environment " + std::to_string(i) +
+                                 "'s replayed episode ended at step " + std::to_string(k + 1) + " of " +
+                                 std::to_string(steps) + ": the state was saved from another task or seed");
+    }
+  }
+  final_observations_ = observations_;
+  std::fill(rewards_.begin(), rewards_.end(), 0.0f);
+  std::fill(terminated_.begin(), terminated_.end(), 0);
+  std::fill(truncated_.begin(), truncated_.end(), 0);
+  std::fill(outcomes_.begin(), outcomes_.end(), Outcome::running);
+  finished_ = s.finished_episodes;
+  started_ = true;
 }
 
 }  // namespace hjarl::sim

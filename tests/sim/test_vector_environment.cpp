@@ -4,7 +4,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <algorithm>
 #include <cstring>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -150,6 +152,80 @@ TEST_P(VectorMatchesSingles, BitForBitAcrossAutoResets) {
 
 INSTANTIATE_TEST_SUITE_P(Tasks, VectorMatchesSingles,
                          ::testing::Values(kSigHj, kDubinsHj, kQuadBoltzmann, kPendulumRandom, kSigExternal));
+
+// Runs `steps` steps with the fixed actions of action_value from step `t0`, recording every output.
+struct Trace {
+  std::vector<float> obs, final_obs, rewards;
+  std::vector<std::uint8_t> flags;
+  std::vector<double> returns;
+  std::vector<int> lengths;
+};
+Trace run_recorded(VectorEnvironment& venv, int t0, int steps) {
+  Trace tr;
+  for (int t = t0; t < t0 + steps; ++t) {
+    for (std::size_t k = 0; k < venv.actions().size(); ++k) venv.actions()[k] = action_value(t, int(k), 0);
+    for (std::size_t k = 0; k < venv.adversary_actions().size(); ++k) venv.adversary_actions()[k] = action_value(t, int(k), 5);
+    venv.step();
+    tr.obs.insert(tr.obs.end(), venv.observations().begin(), venv.observations().end());
+    tr.final_obs.insert(tr.final_obs.end(), venv.final_observations().begin(), venv.final_observations().end());
+    tr.rewards.insert(tr.rewards.end(), venv.rewards().begin(), venv.rewards().end());
+    for (int i = 0; i < venv.size(); ++i) {
+      tr.flags.push_back(static_cast<std::uint8_t>(venv.terminated()[i] + 2 * venv.truncated()[i]));
+      if (venv.terminated()[i] || venv.truncated()[i]) {
+        tr.returns.push_back(venv.episodes()[i].episode_return);
+        tr.lengths.push_back(venv.episodes()[i].length);
+      }
+    }
+  }
+  return tr;
+}
+
+class VectorSaveRestore : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(VectorSaveRestore, ARestoredCopyContinuesBitForBit) {
+  const TaskConfig task = task_of(GetParam());
+  Resolver ra, rb;
+  VectorEnvironment a(task, 4, 9, ra.get()), b(task, 4, 9, rb.get());
+  a.reset();
+  (void)run_recorded(a, 0, 57);  // mid-episode for most envs, after some auto-resets
+  const VectorEnvironmentState saved = a.save_state();
+  std::size_t replayed = 0;
+  for (const auto& acts : saved.actions) replayed += acts.size();
+  EXPECT_GT(replayed, 0u);
+  b.restore_state(saved);
+  EXPECT_TRUE(std::equal(a.observations().begin(), a.observations().end(), b.observations().begin()));
+  EXPECT_EQ(b.finished_episodes(), a.finished_episodes());
+  const Trace ta = run_recorded(a, 57, 60), tb = run_recorded(b, 57, 60);
+  EXPECT_EQ(0, std::memcmp(ta.obs.data(), tb.obs.data(), ta.obs.size() * sizeof(float)));
+  EXPECT_EQ(0, std::memcmp(ta.final_obs.data(), tb.final_obs.data(), ta.final_obs.size() * sizeof(float)));
+  EXPECT_EQ(ta.rewards, tb.rewards);
+  EXPECT_EQ(ta.flags, tb.flags);
+  EXPECT_EQ(ta.returns, tb.returns);  // the running returns were rebuilt by the replay
+  EXPECT_EQ(ta.lengths, tb.lengths);
+  EXPECT_FALSE(ta.returns.empty());
+}
+
+INSTANTIATE_TEST_SUITE_P(Tasks, VectorSaveRestore, ::testing::Values(kSigHj, kQuadBoltzmann, kSigExternal, kPendulumRandom));
+
+TEST(VectorEnvironment, RestoreRefusesStatesOfAnotherShape) {
+  Resolver r;
+  VectorEnvironment a(task_of(kPendulumRandom), 3, 0, r.get());
+  EXPECT_THROW((void)a.save_state(), std::logic_error);
+  a.reset();
+  (void)run_recorded(a, 0, 5);
+  auto s = a.save_state();
+  VectorEnvironment two(task_of(kPendulumRandom), 2, 0, r.get());
+  EXPECT_THROW(two.restore_state(s), std::invalid_argument);
+  auto odd = s;
+  odd.actions[1].push_back(0.5f);
+  odd.actions[1].resize(20 * 1);  // a whole episode (the horizon is 20): cannot be mid-episode
+  EXPECT_THROW(a.restore_state(odd), std::invalid_argument);
+  VectorEnvironment external(task_of(kSigExternal), 3, 0, r.get());
+  EXPECT_THROW(external.restore_state(s), std::invalid_argument);  // no adversary actions in s
+  EXPECT_THROW(RandomStream::from_state({0, 0, 0, 0}), std::invalid_argument);
+  const RandomStream q(77);
+  EXPECT_EQ(RandomStream::from_state(q.state()), q);
+}
 
 TEST(VectorEnvironment, GameAttackersQueryEachValueFunctionOncePerStepForAllEnvs) {
   constexpr int kN = 6, kSteps = 50;

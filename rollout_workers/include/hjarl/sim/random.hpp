@@ -11,6 +11,7 @@
 // identical starts (REFERENCE.md 1, fix): never share a stream between environments.
 #include <array>
 #include <cstdint>
+#include <stdexcept>
 
 namespace hjarl::sim {
 
@@ -29,6 +30,9 @@ class RandomStream {
   // Stream `index` of the run `run_seed`: the base stream advanced by `index` jumps of 2^128 draws.
   // Costs O(index) jumps (about 1 us each), paid once when an environment is set up.
   static RandomStream for_stream(std::uint64_t run_seed, std::uint64_t index);
+  // The stream whose state() is `state` (a saved stream, e.g. from a checkpoint). Throws std::invalid_argument
+  // on the all-zero state, which xoshiro256** never reaches and cannot leave.
+  static RandomStream from_state(const std::array<std::uint64_t, 4>& state);
 
   std::uint64_t next() {
     const std::uint64_t result = rotl(s_[1] * 5, 7) * 9;

@@ -28,6 +28,10 @@
 // per environment: see VectorOptions::batch_queries.
 //
 // step() allocates nothing (after the first step, which sizes the query buffers).
+//
+// Checkpoints: save_state() / restore_state() (VectorEnvironmentState): streams plus the current episodes' actions,
+// replayed on restore; this is why each env keeps its episode's actions (max_steps x action_dim floats).
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <span>
@@ -45,6 +49,17 @@ struct EpisodeSummary {
   int length = 0;
   Outcome outcome = Outcome::running;
   double disturbance_level = NAN;
+};
+
+// Everything needed to continue a VectorEnvironment bit for bit in a fresh one of the same task, size and first
+// env index (a checkpoint): per environment, its stream as it was just before the current episode's reset and
+// the actions (and external adversary actions) taken since. restore_state() replays them. Diagnostics counters
+// of the sources (attacker rule counts, clamp counts, batch hits) are not part of it.
+struct VectorEnvironmentState {
+  std::vector<std::array<std::uint64_t, 4>> streams_at_reset;  // per env: RandomStream::state()
+  std::vector<std::vector<float>> actions;                     // per env: steps x action_dim, this episode
+  std::vector<std::vector<float>> adversary_actions;           // per env: steps x disturbance_dim (external), or empty
+  std::int64_t finished_episodes = 0;
 };
 
 struct VectorOptions {
@@ -89,12 +104,22 @@ class VectorEnvironment {
   // Episodes finished since construction.
   std::int64_t finished_episodes() const { return finished_; }
 
+  // After reset(): the state of every environment (allocates: not for the stepping loop).
+  VectorEnvironmentState save_state() const;
+  // Rebuilds every environment's current episode by replaying it, as if this VectorEnvironment had run like the
+  // one saved. Throws std::invalid_argument when the shape does not fit (env count, action sizes, episodes longer
+  // than the horizon) and std::runtime_error when a replayed episode ends early (the state is of another task or
+  // seed). The observations are those the saved one would show; the step outputs are cleared.
+  void restore_state(const VectorEnvironmentState& state);
+
   Environment& env(int i) { return *envs_.at(i); }
   DisturbanceSource& disturbance(int i) { return *sources_.at(i); }
   // The batches of the game attackers' queries (empty when not batched).
   const std::vector<std::unique_ptr<QueryBatch>>& query_batches() const { return batches_; }
 
  private:
+  void start_episode(int i);
+
   int n_;
   int obs_dim_ = 0, act_dim_ = 0, dist_dim_ = 0;
   ValueFunctionCache value_functions_;
@@ -103,6 +128,9 @@ class VectorEnvironment {
   std::vector<std::unique_ptr<DisturbanceSource>> sources_;
   std::vector<ExternalDisturbance*> external_;  // sources_ as ExternalDisturbance (kind external), else empty
   std::vector<RandomStream> streams_;
+  std::vector<RandomStream> streams_at_reset_;  // each env's stream before its current episode's reset
+  // This episode's actions per env (capacity max_steps x dim, reserved: appending allocates nothing).
+  std::vector<std::vector<float>> episode_actions_, episode_adversary_actions_;
   std::vector<float> actions_, adversary_actions_, observations_, final_observations_, rewards_;
   std::vector<std::uint8_t> terminated_, truncated_;
   std::vector<Outcome> outcomes_;
