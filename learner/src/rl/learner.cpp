@@ -104,7 +104,8 @@ void LearnerConfig::validate() const {
           "expected ppo, ppo_random or hjarl, got \"" + algorithm + "\"");
   require(num_envs >= 1, "num_envs", "must be at least 1");
   require(num_steps >= 1, "num_steps", "must be at least 1");
-  require(total_steps >= 1, "total_steps", "must be at least 1");
+  require(total_steps >= num_envs * num_steps, "total_steps",
+          "must be at least one update's num_envs x num_steps = " + std::to_string(num_envs * num_steps));
   require(network.obs_dim >= 1 && network.act_dim >= 1, "network", "obs_dim and act_dim must be positive");
   require(std::isfinite(log_std_init), "log_std_init", "must be finite");
   require(observation_clip > 0, "observation_clip", "must be positive");

@@ -47,7 +47,7 @@ struct LearnerConfig {
   std::uint64_t seed = 1;            // initial weights and minibatch shuffling
   std::int64_t num_envs = 1;         // E: environments over all workers
   std::int64_t num_steps = 2048;     // T: steps per environment per update
-  std::int64_t total_steps = 1'000'000;  // the run stops after ceil(total_steps / (E T)) updates
+  std::int64_t total_steps = 1'000'000;  // the run makes floor(total_steps / (E T)) updates (CleanRL's num_iterations)
   nn::ActorCriticSpec network;       // obs_dim and act_dim are the task's
   double log_std_init = 0.0;         // CleanRL 0; the paper's quadrotor -0.5
   PpoConfig ppo;
@@ -63,7 +63,7 @@ struct LearnerConfig {
   double worker_timeout_seconds = 30.0; // a worker counts as alive while its last batch is younger than this
 
   std::int64_t steps_per_update() const { return num_envs * num_steps; }
-  std::int64_t num_updates() const { return (total_steps + steps_per_update() - 1) / steps_per_update(); }
+  std::int64_t num_updates() const { return total_steps / steps_per_update(); }
   // Throws std::invalid_argument naming the first field out of range.
   void validate() const;
 };
