@@ -133,6 +133,7 @@ void Quadrotor::reset(RandomStream& rng, std::span<float> observation) {
   state_[kRate + 2] = rng.uniform(-c.init_yaw_rate, c.init_yaw_rate);
   last_action_ = {};
   applied_disturbance_ = {};
+  in_step_ = false;
   steps_ = 0;
   time_ = 0.0;
   done_ = false;
@@ -157,36 +158,59 @@ void Quadrotor::set_state(std::span<const double> state, std::span<float> observ
 }
 
 StepResult Quadrotor::step(std::span<const float> action, std::span<float> observation) {
-  detail::check_running(kName, done_);
-  detail::check_size(kName, "action", action, 4);
   detail::check_size(kName, "observation", observation, 17);
-  const auto& c = config_;
+  begin_step(action);
+  while (physics_step_pending()) physics_step();
+  return end_step(observation);
+}
+
+void Quadrotor::begin_step(std::span<const float> action) {
+  detail::check_running(kName, done_);
+  if (in_step_) throw std::logic_error("quadrotor: begin_step() while a step is in progress");
+  detail::check_size(kName, "action", action, 4);
   for (int i = 0; i < 4; ++i)
     last_action_[i] = std::isfinite(action[i]) ? std::clamp(action[i], -1.0f, 1.0f) : -1.0f;
   double forces[4];
-  motor_forces(c.params, last_action_.data(), forces);
-  double motor_torque[3];
-  motor_torques(c.params, forces, motor_torque);
+  motor_forces(config_.params, last_action_.data(), forces);
+  motor_torques(config_.params, forces, motor_torque_.data());
   thrust_ = forces[0] + forces[1] + forces[2] + forces[3];
+  substep_ = 0;
+  step_crashed_ = false;
+  in_step_ = true;
+}
 
-  bool crash = false;
-  for (int k = 0; k < c.control_substeps && !crash; ++k) {
-    if (disturbance_) {
-      DisturbanceQuery q{adversary_state_, observation_, steps_, time_};
-      disturbance_->disturbance(q, command_);
-    } else {
-      command_ = {};
-    }
-    for (int i = 0; i < 3; ++i)
-      applied_disturbance_[i] = detail::clip(command_[i], -c.disturbance_bound[i], c.disturbance_bound[i]);
-    if (!c.yaw_disturbance) applied_disturbance_[2] = 0.0;
-    for (int i = 0; i < 3; ++i) torque_[i] = motor_torque[i] + applied_disturbance_[i];
-    integrator_->advance(time_, c.physics_dt, state_);
-    time_ += c.physics_dt;
-    normalize_quaternion(state_.data() + kQuat);
-    update_adversary_state();
-    crash = crashed(state_);
+bool Quadrotor::physics_step_pending() const {
+  return in_step_ && !step_crashed_ && substep_ < config_.control_substeps;
+}
+
+DisturbanceQuery Quadrotor::pending_disturbance_query() const { return {adversary_state_, observation_, steps_, time_}; }
+
+void Quadrotor::physics_step() {
+  if (!physics_step_pending()) throw std::logic_error("quadrotor: physics_step() without a pending physics step");
+  const auto& c = config_;
+  if (disturbance_) {
+    disturbance_->disturbance(pending_disturbance_query(), command_);
+  } else {
+    command_ = {};
   }
+  for (int i = 0; i < 3; ++i)
+    applied_disturbance_[i] = detail::clip(command_[i], -c.disturbance_bound[i], c.disturbance_bound[i]);
+  if (!c.yaw_disturbance) applied_disturbance_[2] = 0.0;
+  for (int i = 0; i < 3; ++i) torque_[i] = motor_torque_[i] + applied_disturbance_[i];
+  integrator_->advance(time_, c.physics_dt, state_);
+  time_ += c.physics_dt;
+  normalize_quaternion(state_.data() + kQuat);
+  update_adversary_state();
+  step_crashed_ = crashed(state_);
+  ++substep_;
+}
+
+StepResult Quadrotor::end_step(std::span<float> observation) {
+  detail::check_size(kName, "observation", observation, 17);
+  if (!in_step_ || physics_step_pending())
+    throw std::logic_error("quadrotor: end_step() before the step's physics steps are done");
+  in_step_ = false;
+  const auto& c = config_;
   ++steps_;
 
   StepResult r;
@@ -195,7 +219,7 @@ StepResult Quadrotor::step(std::span<const float> action, std::span<float> obser
   for (int i = 0; i < 4; ++i) action2 += double(last_action_[i]) * last_action_[i];
   for (int i = 0; i < 3; ++i) rate2 += state_[kRate + i] * state_[kRate + i];
   r.reward = -std::sqrt(dist2) - 1e-4 * std::sqrt(action2) - 1e-3 * std::sqrt(rate2);
-  if (crash) {
+  if (step_crashed_) {
     r.reward -= c.crash_penalty;
     r.terminated = true;
     r.info.outcome = Outcome::crashed;

@@ -54,7 +54,20 @@ class Quadrotor final : public Environment, private OdeSystem {
   const EnvSpec& spec() const override { return spec_; }
   const QuadrotorConfig& config() const { return config_; }
   void reset(RandomStream& rng, std::span<float> observation) override;
+  // = begin_step(action); while (physics_step_pending()) physics_step(); return end_step(observation).
   StepResult step(std::span<const float> action, std::span<float> observation) override;
+
+  // The phases of step(), for stepping many quadrotors in lockstep (VectorEnvironment batches the adversary's
+  // value-function queries of every physics step across them). begin_step takes the action; each physics_step
+  // asks the adversary with pending_disturbance_query() (the state the previous physics step reached) and
+  // advances 5 ms; the step stops early on a crash; end_step computes the reward and writes the observation.
+  // Out of order calls throw std::logic_error.
+  void begin_step(std::span<const float> action);
+  bool physics_step_pending() const;
+  DisturbanceQuery pending_disturbance_query() const;
+  void physics_step();
+  StepResult end_step(std::span<float> observation);
+
   std::span<const double> state() const override { return state_; }  // 13: p, v, q (w, x, y, z), w_b
   void set_state(std::span<const double> state, std::span<float> observation) override;
   // The disturbance torque of the last physics step (after clipping and the yaw mask).
@@ -82,6 +95,11 @@ class Quadrotor final : public Environment, private OdeSystem {
   std::array<double, 3> command_{};
   std::array<double, 3> applied_disturbance_{};
   double time_ = 0.0;
+  // The control step in progress (begin_step .. end_step).
+  std::array<double, 3> motor_torque_{};
+  int substep_ = 0;
+  bool step_crashed_ = false;
+  bool in_step_ = false;
 };
 
 }  // namespace hjarl::sim

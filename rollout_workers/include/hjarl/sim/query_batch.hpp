@@ -10,8 +10,9 @@
 // different answer. Batched and single answers are the same numbers: a source answers each state of a batch
 // independently (LocalValueFunction interpolates state by state; the service's batches are bit-identical).
 //
-// Call order per step: set_state(i, x_i) for every slot, run(), then the environments step.
-// Allocates nothing after the first run() (the result buffers keep their size).
+// Call order per step: set_state(i, x_i) for the slots that will ask (all, or those whose source uses this value
+// function now), run() (one query for the slots set since the last run; none: no query), then the environments
+// step. Allocates nothing after construction (every buffer is sized for all slots).
 #include <cstdint>
 #include <memory>
 #include <span>
@@ -49,9 +50,11 @@ class QueryBatch {
   std::shared_ptr<hj::ValueFunctionSource> source_;
   int slots_, dim_;
   hj::ValueQueryOptions options_;
-  std::vector<double> states_;   // slots x dim: the states of the last run()
-  std::vector<double> pending_;  // slots x dim: set for the next run()
-  bool ran_ = false;
+  std::vector<double> pending_;          // slots x dim, by slot: set for the next run()
+  std::vector<std::uint8_t> is_set_;     // per slot: set since the last run()
+  std::vector<int> set_order_;           // the slots set since the last run(), in order (capacity: slots)
+  std::vector<double> batch_;            // rows x dim: the states of the last run(), compact
+  std::vector<int> row_of_;              // per slot: its row in the last run(), or -1
   hj::ValueQueryResult result_;
   std::vector<std::unique_ptr<View>> views_;
   std::int64_t source_queries_ = 0, hits_ = 0, misses_ = 0;
