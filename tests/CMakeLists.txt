@@ -30,3 +30,4 @@ endforeach()
 # Multi-process: the tests start `hjarl-solver serve` as a separate process.
 hjarl_test_suite(test_service service hjarl_value_service)
 add_dependencies(test_service hjarl-solver)
+hjarl_test_suite(test_channels channels hjarl_channels_dds)

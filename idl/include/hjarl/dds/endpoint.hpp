@@ -65,8 +65,12 @@ class Writer {
   }
   // On return params.sample_identity() is the written sample's identity (what replies to it refer to).
   bool write(const T& sample, WriteParams& params) {
-    const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                             std::chrono::duration<double>(kMaxBlockingSeconds));
+    return write_within(sample, params, std::chrono::duration_cast<Clock::duration>(
+                                            std::chrono::duration<double>(kMaxBlockingSeconds)));
+  }
+  // As write(), waiting up to `timeout` for room.
+  bool write_within(const T& sample, WriteParams& params, Clock::duration timeout) {
+    const auto deadline = Clock::now() + timeout;
     for (;;) {
       if (writer_->write(const_cast<T*>(&sample), params)) return true;
       if (Clock::now() >= deadline) return false;

@@ -1,0 +1,4 @@
+# hjarl_channels_dds: the training channels (hjarl/rl/channels.hpp) over DDS, for multi-process training.
+add_library(hjarl_channels_dds src/dds_channels.cpp)
+target_include_directories(hjarl_channels_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(hjarl_channels_dds PUBLIC hjarl_rl hjarl_dds PRIVATE hjarl_options)
