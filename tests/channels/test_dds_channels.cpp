@@ -1,6 +1,10 @@
 // The training channels over DDS keep the in-process channels' semantics (channels.hpp): latest-wins weights
 // per role for late joiners, experience that arrives whole and in order, run and schema filtering.
+#include <cmath>
+#include <cstdlib>
+
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "../support/test_domain.hpp"
 #include "hjarl/dds/endpoint.hpp"
@@ -163,6 +167,47 @@ TEST(DdsChannels, StatsRoundTripToALateMonitor) {
   EXPECT_EQ(got->level_counts, s.level_counts);
   EXPECT_EQ(got->workers_alive, 3u);
   EXPECT_EQ(got->timings, s.timings);
+}
+
+}  // namespace
+}  // namespace hjarl::rl
+
+namespace hjarl::rl {
+namespace {
+
+// hjarl-monitor in its own process sees what a learner publishes (a sample latched before it started).
+TEST(Monitor, OncePrintsTheLatestSampleAsJson) {
+  dds::Participant learner(isolated("learner"));
+  DdsStatsSink sink(learner);
+  LearnerStatsData s;
+  s.run_id = "run-m";
+  s.algorithm = "hjarl";
+  s.update = 7;
+  s.total_steps = 57344;
+  s.target_steps = 10000000;
+  s.outcome_rates = {{"captured", 0.5}};
+  s.episode_return_mean = NAN;  // no episode ended: JSON null, not a parse error
+  sink.publish(s);
+  const std::string cmd = std::string(HJARL_BINARY_DIR) + "/bin/hjarl-monitor --once --timeout 20 --domain " +
+                          std::to_string(testing::exclusive_test_domain());
+  FILE* f = popen(cmd.c_str(), "r");
+  ASSERT_NE(f, nullptr);
+  std::string out;
+  char buf[4096];
+  while (fgets(buf, sizeof buf, f)) out += buf;
+  ASSERT_EQ(pclose(f), 0) << out;
+  const auto j = nlohmann::json::parse(out);
+  EXPECT_EQ(j.at("run_id"), "run-m");
+  EXPECT_EQ(j.at("update"), 7);
+  EXPECT_EQ(j.at("total_steps"), 57344);
+  EXPECT_EQ(j.at("outcome_rates").at("captured"), 0.5);
+  EXPECT_TRUE(j.at("episode_return_mean").is_null());
+}
+
+TEST(Monitor, NoLearnerIsAnErrorAfterTheTimeout) {
+  const std::string cmd = std::string(HJARL_BINARY_DIR) + "/bin/hjarl-monitor --once --timeout 1 --domain " +
+                          std::to_string(testing::claim_test_domain()) + " 2>/dev/null";
+  EXPECT_NE(std::system(cmd.c_str()), 0);
 }
 
 }  // namespace
