@@ -77,11 +77,22 @@ void HjDisturbance::reset(RandomStream& rng) {
       break;
     }
   }
-  const auto& own = levels_[current_].source->info().level;
-  if (own && *own != levels_[current_].level)
-    options_.level = levels_[current_].level;
-  else
-    options_.level.reset();
+  options_ = query_options(current_);
+}
+
+hj::ValueQueryOptions HjDisturbance::query_options(int index) const {
+  hj::ValueQueryOptions o;
+  o.worst_disturbance = true;
+  const HjLevel& l = levels_.at(index);
+  const auto& own = l.source->info().level;
+  if (own && *own != l.level) o.level = l.level;
+  return o;
+}
+
+void HjDisturbance::clamped_state(std::span<const double> state, std::span<double> clamped) const {
+  const hj::Grid& grid = levels_[current_].source->grid();
+  for (int i = 0; i < grid.ndim(); ++i)
+    clamped[i] = grid.periodic(i) ? state[i] : std::clamp(state[i], grid.lo(i), grid.hi(i));
 }
 
 void HjDisturbance::disturbance(const DisturbanceQuery& query, std::span<double> d) {

@@ -250,21 +250,30 @@ std::unique_ptr<DisturbanceSource> make_disturbance(const TaskConfig& task, cons
     case DisturbanceKind::hj_boltzmann:
     case DisturbanceKind::hj_uniform: {
       const auto names = c.value_function_names();
-      std::vector<HjLevel> levels;
-      for (std::size_t i = 0; i < c.levels.size(); ++i)
-        levels.push_back({c.levels[i], &lookup(names[c.shared_value_function ? 0 : i], "task.disturbance.value_function")});
-      std::vector<double> p;
-      if (c.kind == DisturbanceKind::hj)
-        p = {1.0};
-      else if (c.kind == DisturbanceKind::hj_uniform)
-        p.assign(levels.size(), 1.0 / static_cast<double>(levels.size()));
-      else
-        p = boltzmann_probabilities(c.energies.empty() ? c.levels : c.energies, c.temperature);
-      // Rounding of 1/N x N stays far inside HjDisturbance's 1e-9 tolerance.
-      return std::make_unique<HjDisturbance>(std::string(disturbance_kind_name(c.kind)), std::move(levels), std::move(p));
+      return make_hj_disturbance(task, [&](int i) -> hj::ValueFunctionSource& {
+        return lookup(names[c.shared_value_function ? 0 : i], "task.disturbance.value_function");
+      });
     }
   }
   throw std::logic_error("make_disturbance: unhandled kind");
+}
+
+std::unique_ptr<HjDisturbance> make_hj_disturbance(const TaskConfig& task,
+                                                   const std::function<hj::ValueFunctionSource&(int level)>& level_source) {
+  const DisturbanceConfig& c = task.disturbance;
+  if (!is_hj_levels(c.kind))
+    throw std::invalid_argument("make_hj_disturbance: kind " + std::string(disturbance_kind_name(c.kind)) +
+                                " is not hj, hj_boltzmann or hj_uniform");
+  std::vector<HjLevel> levels;
+  for (std::size_t i = 0; i < c.levels.size(); ++i) levels.push_back({c.levels[i], &level_source(static_cast<int>(i))});
+  std::vector<double> p;
+  if (c.kind == DisturbanceKind::hj)
+    p = {1.0};
+  else if (c.kind == DisturbanceKind::hj_uniform)
+    p.assign(levels.size(), 1.0 / static_cast<double>(levels.size()));  // N x 1/N is 1 far inside the 1e-9 check
+  else
+    p = boltzmann_probabilities(c.energies.empty() ? c.levels : c.energies, c.temperature);
+  return std::make_unique<HjDisturbance>(std::string(disturbance_kind_name(c.kind)), std::move(levels), std::move(p));
 }
 
 }  // namespace hjarl::sim

@@ -5,6 +5,9 @@
 #include <stdexcept>
 #include <string>
 
+#include "hjarl/sim/hj_disturbance.hpp"
+#include "hjarl/sim/quadrotor.hpp"
+
 namespace hjarl::sim {
 
 VectorEnvironment::VectorEnvironment(const TaskConfig& task, int num_envs, std::uint64_t first_env_index,
@@ -12,6 +15,12 @@ VectorEnvironment::VectorEnvironment(const TaskConfig& task, int num_envs, std::
     : n_(num_envs), value_functions_(std::move(resolver)) {
   if (num_envs < 1) throw std::invalid_argument("VectorEnvironment: num_envs must be >= 1, got " + std::to_string(num_envs));
   const bool batch = options.batch_queries && task.disturbance.kind == DisturbanceKind::hj_attacker;
+  const DisturbanceKind kind = task.disturbance.kind;
+  const bool hj_levels =
+      kind == DisturbanceKind::hj || kind == DisturbanceKind::hj_boltzmann || kind == DisturbanceKind::hj_uniform;
+  // The quadrotor's HJ sources query at every physics step: batched through the quadrotor's step phases, one
+  // batch per level (each level is its own value function, or its own disturbance level of a shared one).
+  const bool lockstep = options.batch_queries && hj_levels && task.name == "quadrotor";
   // One batch per value function the attackers ask, each attacker given its slot's view.
   std::map<std::string, QueryBatch*, std::less<>> batch_of;
   if (batch) {
@@ -23,10 +32,26 @@ VectorEnvironment::VectorEnvironment(const TaskConfig& task, int num_envs, std::
       batch_of[name] = batches_.back().get();
     }
   }
+  if (lockstep) {
+    const auto names = task.disturbance.value_function_names();
+    const auto& levels = task.disturbance.levels;
+    for (std::size_t j = 0; j < levels.size(); ++j) {
+      const auto& source = value_functions_.get(names[task.disturbance.shared_value_function ? 0 : j],
+                                                "task.disturbance.value_function");
+      // Options are set below from the HJ source itself (the batch must ask what the source will ask).
+      level_batches_.push_back(std::make_unique<QueryBatch>(source, n_));
+    }
+  }
   streams_.reserve(n_);
   for (int i = 0; i < n_; ++i) {
     envs_.push_back(make_environment(task));
-    if (batch) {
+    if (lockstep) {
+      auto hj = make_hj_disturbance(task, [&](int level) -> hj::ValueFunctionSource& {
+        return level_batches_[level]->view(i);
+      });
+      hj_.push_back(hj.get());
+      sources_.push_back(std::move(hj));
+    } else if (batch) {
       sources_.push_back(make_disturbance(task, [&](const std::string& name, std::string_view) -> hj::ValueFunctionSource& {
         return batch_of.at(name)->view(i);
       }));
@@ -37,6 +62,11 @@ VectorEnvironment::VectorEnvironment(const TaskConfig& task, int num_envs, std::
     if (task.disturbance.kind == DisturbanceKind::external)
       external_.push_back(static_cast<ExternalDisturbance*>(sources_.back().get()));
     streams_.push_back(RandomStream::for_stream(task.seed, first_env_index + static_cast<std::uint64_t>(i)));
+  }
+  if (lockstep) {
+    for (const auto& e : envs_) quadrotors_.push_back(static_cast<Quadrotor*>(e.get()));
+    for (std::size_t j = 0; j < level_batches_.size(); ++j) level_batches_[j]->set_options(hj_[0]->query_options(int(j)));
+    clamped_.assign(static_cast<std::size_t>(n_) * level_batches_.front()->state_dim(), 0.0);
   }
   const EnvSpec& s = envs_.front()->spec();
   obs_dim_ = s.observation.dim();
@@ -80,27 +110,59 @@ void VectorEnvironment::step() {
   for (std::size_t i = 0; i < external_.size(); ++i)
     external_[i]->set_action(std::span<const float>(adversary_actions_).subspan(i * dist_dim_, dist_dim_));
   const std::span<const float> actions(actions_);
-  const std::span<float> obs(observations_), final_obs(final_observations_);
+  if (!quadrotors_.empty()) {
+    step_in_lockstep();
+    return;
+  }
   for (int i = 0; i < n_; ++i) {
-    const std::size_t o = std::size_t(i) * obs_dim_;
     const auto a = actions.subspan(std::size_t(i) * act_dim_, act_dim_);
-    const StepResult r = envs_[i]->step(a, obs.subspan(o, obs_dim_));
-    episode_actions_[i].insert(episode_actions_[i].end(), a.begin(), a.end());
-    if (!external_.empty()) {
-      const auto d = std::span<const float>(adversary_actions_).subspan(std::size_t(i) * dist_dim_, dist_dim_);
-      episode_adversary_actions_[i].insert(episode_adversary_actions_[i].end(), d.begin(), d.end());
+    finish_env_step(i, envs_[i]->step(a, std::span<float>(observations_).subspan(std::size_t(i) * obs_dim_, obs_dim_)));
+  }
+}
+
+// The quadrotors' control step, physics step by physics step across all envs: before each, every env whose step
+// goes on hands the state its HJ source will ask about to the batch of its episode's level; one query per level
+// in use; then every env advances (its source's query is answered from the batch).
+void VectorEnvironment::step_in_lockstep() {
+  const std::span<const float> actions(actions_);
+  for (int i = 0; i < n_; ++i) quadrotors_[i]->begin_step(actions.subspan(std::size_t(i) * act_dim_, act_dim_));
+  const std::size_t hd = static_cast<std::size_t>(level_batches_.front()->state_dim());
+  for (bool pending = true; pending;) {
+    pending = false;
+    for (int i = 0; i < n_; ++i) {
+      if (!quadrotors_[i]->physics_step_pending()) continue;
+      pending = true;
+      const std::span<double> x = std::span<double>(clamped_).subspan(std::size_t(i) * hd, hd);
+      hj_[i]->clamped_state(quadrotors_[i]->pending_disturbance_query().state, x);
+      level_batches_[hj_[i]->current_index()]->set_state(i, x);
     }
-    returns_[i] += r.reward;
-    rewards_[i] = static_cast<float>(r.reward);
-    terminated_[i] = r.terminated;
-    truncated_[i] = r.truncated;
-    outcomes_[i] = r.info.outcome;
-    std::copy_n(obs.begin() + o, obs_dim_, final_obs.begin() + o);
-    if (r.terminated || r.truncated) {
-      episodes_[i] = {returns_[i], envs_[i]->steps(), r.info.outcome, r.info.disturbance_level};
-      ++finished_;
-      start_episode(i);
-    }
+    if (!pending) break;
+    for (const auto& b : level_batches_) b->run();
+    for (int i = 0; i < n_; ++i)
+      if (quadrotors_[i]->physics_step_pending()) quadrotors_[i]->physics_step();
+  }
+  for (int i = 0; i < n_; ++i)
+    finish_env_step(i, quadrotors_[i]->end_step(std::span<float>(observations_).subspan(std::size_t(i) * obs_dim_, obs_dim_)));
+}
+
+void VectorEnvironment::finish_env_step(int i, const StepResult& r) {
+  const std::size_t o = std::size_t(i) * obs_dim_;
+  const auto a = std::span<const float>(actions_).subspan(std::size_t(i) * act_dim_, act_dim_);
+  episode_actions_[i].insert(episode_actions_[i].end(), a.begin(), a.end());
+  if (!external_.empty()) {
+    const auto d = std::span<const float>(adversary_actions_).subspan(std::size_t(i) * dist_dim_, dist_dim_);
+    episode_adversary_actions_[i].insert(episode_adversary_actions_[i].end(), d.begin(), d.end());
+  }
+  returns_[i] += r.reward;
+  rewards_[i] = static_cast<float>(r.reward);
+  terminated_[i] = r.terminated;
+  truncated_[i] = r.truncated;
+  outcomes_[i] = r.info.outcome;
+  std::copy_n(observations_.begin() + o, obs_dim_, final_observations_.begin() + o);
+  if (r.terminated || r.truncated) {
+    episodes_[i] = {returns_[i], envs_[i]->steps(), r.info.outcome, r.info.disturbance_level};
+    ++finished_;
+    start_episode(i);
   }
 }
 

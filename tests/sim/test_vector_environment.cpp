@@ -258,6 +258,51 @@ TEST(VectorEnvironment, GameAttackersQueryEachValueFunctionOncePerStepForAllEnvs
   EXPECT_EQ(dubins.query_batches().at(0)->misses(), 0);
 }
 
+TEST(VectorEnvironment, QuadrotorHjQueriesOncePerPhysicsStepPerLevelInUse) {
+  constexpr int kN = 6, kSteps = 40;
+  const char* fixed =
+      "task: {name: quadrotor, seed: 21, env: {max_steps: 15}, disturbance: {kind: hj, value_function: quadrotor, "
+      "shared_value_function: true, level: 1.0}}";
+  std::int64_t physics_steps = 0;
+  for (const bool batched : {true, false}) {
+    Resolver rv;
+    VectorEnvironment venv(task_of(fixed), kN, 0, rv.get(), VectorOptions{batched});
+    venv.reset();
+    for (int t = 0; t < kSteps; ++t) {
+      for (std::size_t k = 0; k < venv.actions().size(); ++k) venv.actions()[k] = -0.11f + 0.05f * action_value(t, int(k), 1);
+      venv.step();
+    }
+    const auto& vf = *rv.made.at("quadrotor");
+    if (batched) {
+      physics_steps = vf.states_queried;  // one state per env and physics step
+      // Two physics steps per control step: two queries per step, one only when every env crashed on the first.
+      EXPECT_LE(vf.queries, 2 * kSteps);
+      EXPECT_GE(vf.queries, kSteps);
+      EXPECT_GE(physics_steps, kN * kSteps);
+      ASSERT_EQ(venv.level_batches().size(), 1u);
+      EXPECT_EQ(venv.level_batches()[0]->misses(), 0);
+      EXPECT_EQ(venv.level_batches()[0]->hits(), physics_steps);
+    } else {
+      EXPECT_TRUE(venv.level_batches().empty());
+      EXPECT_EQ(vf.queries, vf.states_queried);  // one query per env and physics step
+      EXPECT_EQ(vf.states_queried, physics_steps);  // the same physics either way
+    }
+  }
+  // hj_boltzmann over 4 levels of one shared solve: one batch per level, at most 4 queries per physics step.
+  Resolver rb;
+  VectorEnvironment venv(task_of(kQuadBoltzmann), kN, 0, rb.get());
+  venv.reset();
+  for (int t = 0; t < kSteps; ++t) venv.step();
+  ASSERT_EQ(venv.level_batches().size(), 4u);
+  std::int64_t hits = 0;
+  for (const auto& b : venv.level_batches()) {
+    EXPECT_EQ(b->misses(), 0);
+    hits += b->hits();
+  }
+  EXPECT_EQ(hits, rb.made.at("quadrotor")->states_queried);
+  EXPECT_LE(rb.made.at("quadrotor")->queries, 4 * 2 * kSteps);
+}
+
 TEST(VectorEnvironment, PendulumTruncatesEveryEnvAtTheHorizonAndNeverTerminates) {
   Resolver rv;
   constexpr int kN = 4, kHorizon = 7, kSteps = 30;

@@ -45,6 +45,14 @@ class HjDisturbance final : public DisturbanceSource {
   double level() const override { return levels_[current_].level; }
 
   int current_index() const { return current_; }
+  // Batching (VectorEnvironment): the query disturbance() will make for adversary state `state` this episode goes
+  // to the value function of level current_index(), with query_options(level), for `state` clamped onto its grid
+  // (written to `clamped`, state_dim entries; nothing is counted here).
+  void clamped_state(std::span<const double> state, std::span<double> clamped) const;
+  // The options of level `index`'s queries: the worst disturbance, at the level when the function was solved at
+  // another one (see above).
+  hj::ValueQueryOptions query_options(int index) const;
+  int level_count() const { return static_cast<int>(levels_.size()); }
   const std::vector<double>& probabilities() const { return probabilities_; }
   // Queries whose state was clamped onto the grid, per state dimension, since bind().
   const std::vector<std::int64_t>& clamped_per_dimension() const { return clamped_; }

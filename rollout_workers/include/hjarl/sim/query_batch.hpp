@@ -31,6 +31,9 @@ class QueryBatch {
 
   int slots() const { return slots_; }
   int state_dim() const { return dim_; }
+  const hj::ValueQueryOptions& options() const { return options_; }
+  // Replaces the options of the next run() (and of the answers it gives).
+  void set_options(const hj::ValueQueryOptions& options) { options_ = options; }
   // The slot's state for the next run(): the first state_dim() entries of `state`.
   void set_state(int slot, std::span<const double> state);
   // One query for every slot. Throws hj::ValueQueryError as the source does.

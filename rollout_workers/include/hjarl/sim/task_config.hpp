@@ -126,6 +126,12 @@ std::unique_ptr<DisturbanceSource> make_disturbance(const TaskConfig& task, Valu
 using ValueFunctionLookup = std::function<hj::ValueFunctionSource&(const std::string& name, std::string_view key)>;
 std::unique_ptr<DisturbanceSource> make_disturbance(const TaskConfig& task, const ValueFunctionLookup& lookup);
 
+// The hj, hj_boltzmann or hj_uniform source of `task` with level i's value function given by `level_source(i)`
+// (i indexes task.disturbance.levels); VectorEnvironment uses it to give each level its own batch.
+class HjDisturbance;
+std::unique_ptr<HjDisturbance> make_hj_disturbance(const TaskConfig& task,
+                                                   const std::function<hj::ValueFunctionSource&(int level)>& level_source);
+
 // The adversary's disturbance dimension of a task (sig 2, dubins 1, quadrotor 3, pendulum 1).
 int disturbance_dim(const TaskConfig& task);
 

@@ -22,12 +22,21 @@
 //   episodes()[i]            valid where terminated or truncated: the finished episode's return (the sum of its
 //                            rewards, accumulated in double), length, outcome and disturbance level
 //
-// Value-function queries: for the game attackers (hj_attacker) every value function is queried once per step
-// for all N environments (QueryBatch): the attacker's value-function state is the leading part of the game
-// state, known before the step. The HJ worst-case sources (hj, hj_boltzmann, hj_uniform: the quadrotor) query
-// per environment: see VectorOptions::batch_queries.
+// Value-function queries (QueryBatch), so that a remote source costs one round trip per batch instead of one per
+// environment:
+//   hj_attacker (games): each value function (SIG: 1v1 and 1v0; Dubins: 1v0) is queried once per step for all N
+//     environments: the attacker's value-function state is the leading part of the game state, known before the step.
+//   hj, hj_boltzmann, hj_uniform (quadrotor): the environments are stepped physics step by physics step in lockstep
+//     (Quadrotor::begin_step / physics_step / end_step) and each physics step sends one query per disturbance level
+//     in use (the envs of one level together): a level is its own value function (or its own disturbance set),
+//     and ValueFunctionSource::query asks one function with one set of options, so hj costs one query per
+//     physics step and hj_boltzmann over 21 levels at most min(N, 21).
+//   Every other source asks nothing, or per environment (an HJ source on another task than the quadrotor).
+// Batched answers are the single answers bit for bit (tests: a VectorEnvironment reproduces independent single
+// environments); a query a batch did not foresee goes to the source directly (QueryBatch::misses).
 //
-// step() allocates nothing (after the first step, which sizes the query buffers).
+// step() allocates nothing after warm-up (the first steps size the sources' query buffers). After step() throws
+// (e.g. a remote query timed out) the environments may be mid-step: reset() or restore_state() before going on.
 //
 // Checkpoints: save_state() / restore_state() (VectorEnvironmentState): streams plus the current episodes' actions,
 // replayed on restore; this is why each env keeps its episode's actions (max_steps x action_dim floats).
@@ -43,6 +52,9 @@
 #include "hjarl/sim/task_config.hpp"
 
 namespace hjarl::sim {
+
+class HjDisturbance;
+class Quadrotor;
 
 struct EpisodeSummary {
   double episode_return = 0.0;
@@ -63,10 +75,7 @@ struct VectorEnvironmentState {
 };
 
 struct VectorOptions {
-  // Batch the game attackers' value-function queries across the environments (one query per value function per
-  // step). The HJ worst-case sources of the quadrotor are not batched: they query at every physics substep
-  // from the state the previous substep reached, inside Environment::step, and each episode's level may be
-  // another value function, so a batch would need a split physics loop and a multi-function query.
+  // Batch the value-function queries across the environments (see above); false: every source queries alone.
   bool batch_queries = true;
 };
 
@@ -116,9 +125,13 @@ class VectorEnvironment {
   DisturbanceSource& disturbance(int i) { return *sources_.at(i); }
   // The batches of the game attackers' queries (empty when not batched).
   const std::vector<std::unique_ptr<QueryBatch>>& query_batches() const { return batches_; }
+  // The quadrotor's per-level batches of its HJ source (empty when not batched).
+  const std::vector<std::unique_ptr<QueryBatch>>& level_batches() const { return level_batches_; }
 
  private:
   void start_episode(int i);
+  void step_in_lockstep();
+  void finish_env_step(int i, const StepResult& r);
 
   int n_;
   int obs_dim_ = 0, act_dim_ = 0, dist_dim_ = 0;
@@ -126,6 +139,11 @@ class VectorEnvironment {
   std::vector<std::unique_ptr<QueryBatch>> batches_;
   std::vector<std::unique_ptr<Environment>> envs_;
   std::vector<std::unique_ptr<DisturbanceSource>> sources_;
+  // Quadrotor with an HJ source: one batch per level, the envs as Quadrotor (their step phases) and their sources.
+  std::vector<std::unique_ptr<QueryBatch>> level_batches_;
+  std::vector<Quadrotor*> quadrotors_;
+  std::vector<HjDisturbance*> hj_;
+  std::vector<double> clamped_;  // N x 6: the states handed to the level batches
   std::vector<ExternalDisturbance*> external_;  // sources_ as ExternalDisturbance (kind external), else empty
   std::vector<RandomStream> streams_;
   std::vector<RandomStream> streams_at_reset_;  // each env's stream before its current episode's reset
