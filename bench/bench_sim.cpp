@@ -227,6 +227,38 @@ void BM_VectorSigHj(benchmark::State& state) {
 }
 BENCHMARK(BM_VectorSigHj)->Arg(1)->Arg(0);
 
+// VectorEnvironment of the shipped quadrotor task (configs/envs/quadrotor.yaml: hj_boltzmann over 21 levels), N = 64,
+// batched per physics step and level in use (Arg 1) or per env (Arg 0). Every level is served by the one coarse
+// level-1.0 solve of quadrotor_vf() with the disturbance set scaled (shared_value_function), so the interpolation
+// cost is that of a 11^6 grid, not of the shipped 15^6 ones.
+void BM_VectorQuadrotorHjBoltzmann(benchmark::State& state) {
+  const auto root = std::filesystem::path(__FILE__).parent_path().parent_path();
+  const TaskConfig task = load_task_config((root / "configs/envs/quadrotor.yaml").string(),
+                                           {"task.disturbance.shared_value_function=true"});
+  const auto resolver = [](const std::string& name) -> std::shared_ptr<hj::ValueFunctionSource> {
+    if (name == "quadrotor") return std::make_shared<hj::LocalValueFunction>(quadrotor_vf());
+    return nullptr;
+  };
+  constexpr int kEnvs = 64;
+  VectorEnvironment venv(task, kEnvs, 0, resolver, VectorOptions{state.range(0) != 0});
+  venv.reset();
+  std::fill(venv.actions().begin(), venv.actions().end(), kHoverBias);
+  for (auto _ : state) {
+    venv.step();
+    benchmark::DoNotOptimize(venv.rewards().data());
+  }
+  std::int64_t queries = 0;
+  for (const auto& b : venv.level_batches()) queries += b->source_queries();
+  state.SetItemsProcessed(state.iterations() * kEnvs);
+  state.counters["env_steps_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations() * kEnvs), benchmark::Counter::kIsRate);
+  // Per-env mode sends one query per env and physics step (2 x 64 per step), counted by no batch.
+  if (state.range(0)) state.counters["queries_per_step"] = static_cast<double>(queries) / static_cast<double>(state.iterations());
+  state.counters["episodes"] = static_cast<double>(venv.finished_episodes());
+  state.SetLabel(state.range(0) ? "batched per level" : "per-env queries");
+}
+BENCHMARK(BM_VectorQuadrotorHjBoltzmann)->Arg(1)->Arg(0);
+
 // N quadrotors stacked into one ODE of 13 N states: what one integrator call costs per body, to see whether
 // batching a worker's environments amortises SUNDIALS' per-call overhead.
 class StackedQuadrotors final : public OdeSystem {
