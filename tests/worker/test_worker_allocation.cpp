@@ -1,0 +1,146 @@
+// Following weight updates allocates nothing once the worker has its first weights: the message is received
+// into the worker's buffers, the parameters and the observation statistics are loaded in place. As in test_nn,
+// this executable interposes malloc (glibc lets a program replace malloc/free and friends; the replacements
+// forward to glibc's __libc_* entry points) and counts calls made while the calling thread counts.
+#include <atomic>
+#include <cstddef>
+#include <cstdlib>
+#include <cerrno>
+#include <random>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "hjarl/nn/actor_critic.hpp"
+#include "hjarl/nn/adam.hpp"
+#include "hjarl/nn/gaussian.hpp"
+#include "hjarl/nn/gradient_clipping.hpp"
+#include "hjarl/nn/init.hpp"
+#include "hjarl/nn/losses.hpp"
+#include "hjarl/nn/serialisation.hpp"
+
+extern "C" {
+void* __libc_malloc(std::size_t size);
+void* __libc_calloc(std::size_t count, std::size_t size);
+void* __libc_realloc(void* p, std::size_t size);
+void* __libc_memalign(std::size_t alignment, std::size_t size);
+void __libc_free(void* p);
+}
+
+namespace {
+// constinit thread_local: initial-exec TLS in the executable, readable from inside malloc without allocating.
+constinit thread_local bool t_counting = false;
+std::atomic<long> g_allocations{0};
+void count() {
+  if (t_counting) g_allocations.fetch_add(1, std::memory_order_relaxed);
+}
+}  // namespace
+
+extern "C" {
+void* malloc(std::size_t size) {
+  count();
+  return __libc_malloc(size);
+}
+void* calloc(std::size_t n, std::size_t size) {
+  count();
+  return __libc_calloc(n, size);
+}
+void* realloc(void* p, std::size_t size) {
+  count();
+  return __libc_realloc(p, size);
+}
+void* aligned_alloc(std::size_t alignment, std::size_t size) {
+  count();
+  return __libc_memalign(alignment, size);
+}
+void* memalign(std::size_t alignment, std::size_t size) {
+  count();
+  return __libc_memalign(alignment, size);
+}
+int posix_memalign(void** out, std::size_t alignment, std::size_t size) {
+  count();
+  void* p = __libc_memalign(alignment, size);
+  if (!p) return ENOMEM;
+  *out = p;
+  return 0;
+}
+void free(void* p) { __libc_free(p); }
+}
+
+#include "hjarl/nn/init.hpp"
+#include "hjarl/nn/serialisation.hpp"
+#include "hjarl/worker/rollout_worker.hpp"
+
+namespace hjarl::worker {
+namespace {
+
+using namespace std::chrono_literals;
+
+class AllocationCounter {
+ public:
+  AllocationCounter() : start_(g_allocations.load()) { t_counting = true; }
+  ~AllocationCounter() { t_counting = false; }
+  long count() const { return g_allocations.load() - start_; }
+
+ private:
+  long start_;
+};
+
+rl::PolicyWeightsMessage weights_message(const nn::ActorCritic<float>& model, const rl::RunningMeanStd& rms,
+                                         std::uint64_t version) {
+  rl::PolicyWeightsMessage m;
+  m.run_id = std::string("t");  // (assigning the literal trips a GCC 12 -Wrestrict false positive)
+  m.policy_version = version;
+  m.parameters = nn::save_parameters(model);
+  m.observation_normalizer = rl::save_running_mean_std(rms);
+  return m;
+}
+
+TEST(WorkerAllocation, TheHookSeesAllocations) {
+  long seen = 0;
+  {
+    AllocationCounter counter;
+    std::vector<int> v(100);
+    v[0] = 1;
+    seen = counter.count();
+  }
+  EXPECT_GE(seen, 1);
+}
+
+TEST(WorkerAllocation, FollowingWeightUpdatesAllocatesNothing) {
+  sim::TaskConfig task;
+  task.name = "pendulum";
+  task.env = sim::PendulumConfig{};
+  nn::ActorCriticSpec spec;
+  spec.obs_dim = 3;
+  spec.act_dim = 1;
+  nn::ActorCritic<float> model(spec);
+  std::mt19937_64 rng(1);
+  nn::orthogonal_init(model, rng);
+  rl::RunningMeanStd rms(3);
+  rl::InProcessWeights weights;
+  rl::RecordingExperienceSink sink;
+  RolloutWorkerConfig config;
+  config.run_id = "t";
+  RolloutWorker worker(config, task, [](const std::string&) { return nullptr; }, weights, sink);
+  weights.publish(weights_message(model, rms, 0));
+  ASSERT_TRUE(worker.follow_weights(0ms));  // the first weights build the networks: allocations expected
+  for (std::uint64_t version = 1; version <= 3; ++version) {
+    model.parameters()[0] += 0.5f;  // new values, same architecture
+    nn::Matrix<double> seen = nn::Matrix<double>::Constant(3, 4, static_cast<double>(version));
+    rms.update(seen);
+    weights.publish(weights_message(model, rms, version));
+    long allocations = 0;
+    {
+      AllocationCounter counter;
+      const bool followed = worker.follow_weights(0ms);
+      allocations = counter.count();
+      ASSERT_TRUE(followed);
+    }
+    EXPECT_EQ(allocations, 0) << "version " << version;
+    EXPECT_EQ(worker.policy_version(), static_cast<std::int64_t>(version));
+  }
+}
+
+}  // namespace
+}  // namespace hjarl::worker
