@@ -41,7 +41,7 @@ class ProgressLine final : public hjarl::rl::StatsSink {
     const double eta = s.steps_per_second > 0 ? (static_cast<double>(s.target_steps) - static_cast<double>(s.total_steps)) /
                                                     s.steps_per_second
                                               : NAN;
-    const double rate = game_ ? s.outcome_rate("captured") : s.outcome_rate("crashed");
+    const double rate = s.outcome_rate(game_ ? "captured" : "crashed");
     std::fprintf(stderr, "%supdate %llu  steps %llu/%llu (%.1f%%)  %.0f steps/s  return %.1f  %s %s  kl %.4f  ETA %s%s",
                  tty_ ? "\r\033[K" : "", static_cast<unsigned long long>(s.update),
                  static_cast<unsigned long long>(s.total_steps), static_cast<unsigned long long>(s.target_steps),
@@ -108,6 +108,8 @@ int main(int argc, char** argv) {
                 config.learner.normalize_observations ? ", observation_normalizer.hjnn" : "");
     std::printf("wall time:  %.1f s for %lld updates (%llu steps in total)\n", result.wall_seconds,
                 static_cast<long long>(result.updates), static_cast<unsigned long long>(result.last_stats.total_steps));
+    std::printf("time:       sampling %.1f s (workers' sum), PPO updates %.1f s\n", result.sampling_seconds,
+                result.update_seconds);
     if (result.evaluation) {
       const auto& e = *result.evaluation;
       std::printf("evaluation: %d deterministic episodes, return %.2f +- %.2f, length %.1f", e.episodes, e.return_mean,

@@ -162,6 +162,7 @@ bool RolloutWorker::follow_weights(std::chrono::milliseconds timeout) {
 
 void RolloutWorker::collect(rl::ExperienceBatchData& b) {
   if (!model_) throw std::logic_error("RolloutWorker::collect: no weights yet (follow_weights first)");
+  const auto started = Clock::now();
   const int E = config_.num_envs, T = config_.num_steps;
   const std::size_t n = static_cast<std::size_t>(E) * static_cast<std::size_t>(T);
   b.sender_id = config_.sender_id();
@@ -234,6 +235,7 @@ void RolloutWorker::collect(rl::ExperienceBatchData& b) {
     std::memcpy(b.last_observations.data() + static_cast<std::size_t>(e * obs_dim_),
                 envs_[static_cast<std::size_t>(e)].obs.data(), sizeof(float) * obs_dim_);
   }
+  sampling_seconds_ = sampling_seconds_.load() + std::chrono::duration<double>(Clock::now() - started).count();
 }
 
 void RolloutWorker::run(const std::atomic<bool>& stop) {

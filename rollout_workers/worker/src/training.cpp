@@ -306,7 +306,12 @@ TrainResult train_in_process(const TrainConfig& config, const std::optional<fs::
                                                                 : static_cast<std::size_t>(2 * config.workers));
   result.stats_log = config.output_dir / "stats.jsonl";
   JsonLinesStatsSink log(result.stats_log, resume.has_value());
-  std::vector<rl::StatsSink*> sinks{&log};
+  // Sums the learner's update time over the run.
+  struct UpdateTime final : rl::StatsSink {
+    double seconds = 0;
+    void publish(const rl::LearnerStatsData& s) override { seconds += s.timing("update_seconds"); }
+  } update_time;
+  std::vector<rl::StatsSink*> sinks{&log, &update_time};
   if (progress) sinks.push_back(progress);
   rl::FanOutStatsSink stats(sinks);
 
@@ -387,6 +392,8 @@ TrainResult train_in_process(const TrainConfig& config, const std::optional<fs::
   if (worker_failed) throw std::runtime_error("rollout worker failed: " + worker_error);
 
   result.last_stats = learner.last_stats();
+  result.update_seconds = update_time.seconds;
+  for (const auto& w : workers) result.sampling_seconds += w->sampling_seconds();
   if (!lc.checkpoint_dir.empty() && fs::exists(lc.checkpoint_dir / "latest")) {
     std::ifstream latest(lc.checkpoint_dir / "latest");
     std::string name;

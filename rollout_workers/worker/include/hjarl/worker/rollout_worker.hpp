@@ -76,6 +76,8 @@ class RolloutWorker {
   // -1 before the first weights.
   std::int64_t policy_version() const { return version_; }
   std::uint64_t batches_sent() const { return batch_sequence_; }
+  // Seconds spent in collect() (acting and stepping the environments) since construction.
+  double sampling_seconds() const { return sampling_seconds_.load(); }
 
   // Takes weights newer than the current ones, waiting up to `timeout`; true when new weights are in use.
   // Refused weights (another run, another architecture, NaN or infinite parameters) are logged and skipped.
@@ -126,6 +128,7 @@ class RolloutWorker {
   std::int64_t version_ = -1;
   std::mt19937_64 noise_;              // action noise eps
   std::uint64_t batch_sequence_ = 0;
+  std::atomic<double> sampling_seconds_{0.0};
 
   // Per-step buffers (obs_dim x E, act_dim x E, E).
   nn::Matrix<float> z_, actions_;

@@ -77,6 +77,10 @@ struct TrainResult {
   std::optional<EvaluationResult> evaluation;
   double wall_seconds = 0;
   std::int64_t updates = 0;          // made by this call
+  // Of this call: seconds the workers spent acting and stepping environments (summed over workers), and
+  // seconds the learner spent building buffers and running PPO (the sum of the stats' update_seconds).
+  double sampling_seconds = 0;
+  double update_seconds = 0;
 };
 
 // The learner on the calling thread and config.workers worker threads; stops early when *stop turns true
