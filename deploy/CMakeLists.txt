@@ -1,1 +1,2 @@
-# Built in a later stage (see ../ARCHITECTURE in shared/ and the open issues).
+# deploy/: Fast DDS XML profiles (profiles/), the discovery server and multi-machine launch scripts (launch/).
+# Nothing to build; tests/idl/test_profiles.cpp loads every profile.

@@ -10,7 +10,7 @@ PACKAGES=(
   build-essential cmake ninja-build pkg-config
   libyaml-cpp-dev libcli11-dev libspdlog-dev nlohmann-json3-dev libssl-dev
   libeigen3-dev libsundials-dev
-  libfastrtps-dev libfastcdr-dev fastddsgen default-jre-headless
+  libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools default-jre-headless
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3-numpy
