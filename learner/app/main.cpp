@@ -13,6 +13,8 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
@@ -36,18 +38,20 @@ std::string format_duration(double seconds) {
 // outcome rate, ETA.
 class ProgressLine final : public hjarl::rl::StatsSink {
  public:
-  explicit ProgressLine(bool game) : game_(game), tty_(isatty(fileno(stderr)) != 0) {}
+  // outcome: the outcome whose rate is shown ("captured" in the games, "crashed" for the quadrotor), or empty.
+  explicit ProgressLine(std::string outcome) : outcome_(std::move(outcome)), tty_(isatty(fileno(stderr)) != 0) {}
   void publish(const hjarl::rl::LearnerStatsData& s) override {
     const double eta = s.steps_per_second > 0 ? (static_cast<double>(s.target_steps) - static_cast<double>(s.total_steps)) /
                                                     s.steps_per_second
                                               : NAN;
-    const double rate = s.outcome_rate(game_ ? "captured" : "crashed");
-    std::fprintf(stderr, "%supdate %llu  steps %llu/%llu (%.1f%%)  %.0f steps/s  return %.1f  %s %s  kl %.4f  ETA %s%s",
+    const double rate = s.outcome_rate(outcome_);
+    char rate_text[64] = "";
+    if (!outcome_.empty()) std::snprintf(rate_text, sizeof(rate_text), "  %s %.3f", outcome_.c_str(), std::isnan(rate) ? 0.0 : rate);
+    std::fprintf(stderr, "%supdate %llu  steps %llu/%llu (%.1f%%)  %.0f steps/s  return %.1f%s  kl %.4f  ETA %s%s",
                  tty_ ? "\r\033[K" : "", static_cast<unsigned long long>(s.update),
                  static_cast<unsigned long long>(s.total_steps), static_cast<unsigned long long>(s.target_steps),
                  100.0 * static_cast<double>(s.total_steps) / static_cast<double>(std::max<std::uint64_t>(1, s.target_steps)),
-                 s.steps_per_second, s.episode_return_mean, game_ ? "capture" : "crash",
-                 std::isnan(rate) ? "0.000" : std::to_string(rate).substr(0, 5).c_str(), s.loss("approx_kl"),
+                 s.steps_per_second, s.episode_return_mean, rate_text, s.loss("approx_kl"),
                  format_duration(eta).c_str(), tty_ ? "" : "\n");
     std::fflush(stderr);
   }
@@ -56,7 +60,7 @@ class ProgressLine final : public hjarl::rl::StatsSink {
   }
 
  private:
-  bool game_;
+  std::string outcome_;
   bool tty_;
 };
 
@@ -93,8 +97,9 @@ int main(int argc, char** argv) {
 
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);
-    const bool game = config.task.name.rfind("reach_avoid", 0) == 0;
-    ProgressLine progress(game);
+    ProgressLine progress(config.task.name.rfind("reach_avoid", 0) == 0 ? "captured"
+                          : config.task.name == "quadrotor"           ? "crashed"
+                                                                      : "");
     spdlog::info("training {} ({} on {}): {} steps, {} workers x {} envs x {} steps per update, output {}", config.name,
                  config.learner.algorithm, config.task.name, config.learner.total_steps, config.workers,
                  config.envs_per_worker(), config.learner.num_steps, config.output_dir.string());
@@ -115,7 +120,7 @@ int main(int argc, char** argv) {
       std::printf("evaluation: %d deterministic episodes, return %.2f +- %.2f, length %.1f", e.episodes, e.return_mean,
                   e.return_std, e.length_mean);
       for (const auto& r : e.outcome_rates) std::printf(", %s %.3f", r.name.c_str(), r.value);
-      std::printf("\n");
+      std::printf("\n            per episode: %s\n", result.evaluation_log.string().c_str());
     }
     return g_stop ? 130 : 0;
   } catch (const std::exception& e) {

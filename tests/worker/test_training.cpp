@@ -136,6 +136,18 @@ TEST(Training, TinyPendulumRunWritesStatsCheckpointAndPolicy) {
   EXPECT_EQ(r.evaluation->episodes, 3);
   EXPECT_EQ(r.evaluation->length_mean, 200.0);
   EXPECT_LT(r.evaluation->return_mean, 0.0);  // Pendulum's rewards are never positive
+  ASSERT_EQ(r.evaluation->per_episode.size(), 3u);
+  double mean = 0;
+  for (const auto& e : r.evaluation->per_episode) {
+    EXPECT_EQ(e.initial_state.size(), 2u);  // (th, thdot)
+    EXPECT_LE(std::abs(e.initial_state[1]), 1.0);  // reset: thdot ~ U(-1, 1)
+    mean += e.episode_return / 3;
+  }
+  EXPECT_NEAR(mean, r.evaluation->return_mean, 1e-9);
+  std::ifstream eval_log(r.evaluation_log);
+  int eval_lines = 0;
+  while (std::getline(eval_log, line)) ++eval_lines;
+  EXPECT_EQ(eval_lines, 3);
   fs::remove_all(out);
 }
 

@@ -216,6 +216,11 @@ TEST(RolloutWorker, RefusesWeightsOfAnotherRunArchitectureOrWithNaNs) {
   worker3.collect(before);
   for (float lp : before.log_probs) ASSERT_TRUE(std::isfinite(lp));
   EXPECT_EQ(before.policy_version, 1u);
+  // The refused version is not taken up again (latest-wins keeps it published); the next good one is.
+  EXPECT_FALSE(worker3.follow_weights(20ms));
+  weights3.publish(policy.message(3));
+  EXPECT_TRUE(worker3.follow_weights(0ms));
+  EXPECT_EQ(worker3.policy_version(), 3);
 }
 
 TEST(RolloutWorker, RestoredStateContinuesBitForBit) {

@@ -156,8 +156,12 @@ bool RolloutWorker::accept(const rl::PolicyWeightsMessage& w) {
 }
 
 bool RolloutWorker::follow_weights(std::chrono::milliseconds timeout) {
-  if (!weights_.wait_newer(rl::kProtagonistRole, version_, timeout, incoming_)) return false;
-  return accept(incoming_);
+  // Newer than both the weights in use and any refused ones, or a refused version would come back at once
+  // (latest-wins keeps it) and the loop would spin on it.
+  if (!weights_.wait_newer(rl::kProtagonistRole, std::max(version_, refused_version_), timeout, incoming_)) return false;
+  if (accept(incoming_)) return true;
+  refused_version_ = static_cast<std::int64_t>(incoming_.policy_version);
+  return false;
 }
 
 void RolloutWorker::collect(rl::ExperienceBatchData& b) {

@@ -176,6 +176,8 @@ EvaluationResult evaluate_policy(const sim::TaskConfig& task, sim::ValueFunction
   double length = 0;
   for (int k = 0; k < episodes; ++k) {
     env->reset(stream, obs);
+    EvaluationEpisode record;
+    record.initial_state.assign(env->state().begin(), env->state().end());
     double ret = 0;
     for (;;) {
       for (int i = 0; i < obs_dim; ++i) z[i] = obs[static_cast<std::size_t>(i)];
@@ -187,12 +189,16 @@ EvaluationResult evaluate_policy(const sim::TaskConfig& task, sim::ValueFunction
       const sim::StepResult r = env->step({mu.data(), static_cast<std::size_t>(mu.size())}, obs);
       ret += r.reward;
       if (r.terminated || r.truncated) {
-        ++outcomes[std::string(sim::outcome_name(r.info.outcome))];
+        record.outcome = std::string(sim::outcome_name(r.info.outcome));
+        ++outcomes[record.outcome];
         break;
       }
     }
     returns.push_back(ret);
     length += env->steps();
+    record.episode_return = ret;
+    record.length = env->steps();
+    out.per_episode.push_back(std::move(record));
   }
   if (episodes > 0) {
     double mean = 0;
@@ -406,6 +412,14 @@ TrainResult train_in_process(const TrainConfig& config, const std::optional<fs::
     result.evaluation = evaluate_policy(config.task, resolver, learner.model(),
                                         lc.normalize_observations ? &learner.observation_statistics() : nullptr,
                                         lc.observation_clip, config.evaluation.episodes, config.evaluation.seed);
+    result.evaluation_log = config.output_dir / "evaluation.jsonl";
+    std::ofstream eval_log(result.evaluation_log, std::ios::trunc);
+    for (const auto& e : result.evaluation->per_episode) {
+      eval_log << nlohmann::json{{"initial_state", e.initial_state}, {"return", e.episode_return}, {"length", e.length},
+                                 {"outcome", e.outcome}}
+                      .dump()
+               << '\n';
+    }
   }
   result.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   return result;

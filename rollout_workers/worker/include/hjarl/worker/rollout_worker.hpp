@@ -126,6 +126,7 @@ class RolloutWorker {
   rl::PolicyWeightsMessage incoming_;  // reused: receiving weights allocates nothing once sized
   nn::Bytes accepted_parameters_;  // the parameters in use, to fall back to when a load fails
   std::int64_t version_ = -1;
+  std::int64_t refused_version_ = -1;  // the newest version refused: not asked for again
   std::mt19937_64 noise_;              // action noise eps
   std::uint64_t batch_sequence_ = 0;
   std::atomic<double> sampling_seconds_{0.0};

@@ -53,10 +53,18 @@ struct TrainConfig {
 // Throws config::ConfigError naming the key.
 TrainConfig read_train_config(const config::Document& doc);
 
+struct EvaluationEpisode {
+  std::vector<double> initial_state;  // Environment::state() after the reset (e.g. xA, yA, xD, yD)
+  double episode_return = 0;
+  int length = 0;
+  std::string outcome;
+};
+
 struct EvaluationResult {
   int episodes = 0;
   double return_mean = 0, return_std = 0, length_mean = 0;
   std::vector<rl::NamedValue> outcome_rates;
+  std::vector<EvaluationEpisode> per_episode;  // in order, so starts can be labelled afterwards (e.g. by HJ value)
 };
 
 // Deterministic evaluation: the mean action mu(s) (observations normalised with `obs_rms` when given), episodes
@@ -75,6 +83,7 @@ struct TrainResult {
   std::filesystem::path policy_dir;
   rl::LearnerStatsData last_stats;
   std::optional<EvaluationResult> evaluation;
+  std::filesystem::path evaluation_log;  // evaluation.jsonl: one line per episode (start state, return, outcome)
   double wall_seconds = 0;
   std::int64_t updates = 0;          // made by this call
   // Of this call: seconds the workers spent acting and stepping environments (summed over workers), and
