@@ -1,6 +1,6 @@
 # One Google Benchmark executable per file; each links every project library that exists.
 set(HJARL_BENCH_LIBRARIES hjarl_hj)
-foreach(library hjarl_sim hjarl_nn hjarl_rl hjarl_worker)
+foreach(library hjarl_sim hjarl_nn hjarl_rl hjarl_worker hjarl_eval hjarl_bridge)
   if(TARGET ${library})
     list(APPEND HJARL_BENCH_LIBRARIES ${library})
   endif()

@@ -17,3 +17,8 @@ target_link_libraries(hjarl_sim PUBLIC hjarl_options hjarl_hj hjarl_common
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/worker/CMakeLists.txt)
   add_subdirectory(worker)
 endif()
+
+# hjarl_eval: capture maps, critic maps and episode statistics of trained policies (OpenCV figures).
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/evaluation/CMakeLists.txt)
+  add_subdirectory(evaluation)
+endif()
