@@ -2,6 +2,7 @@
 // final weights, to the bit, as N/2 updates, a stop, a resume and N/2 more; a tiny end-to-end pendulum run
 // writes its stats, checkpoint and exported policy; configuration errors name the key.
 #include <atomic>
+#include <thread>
 #include <filesystem>
 #include <fstream>
 
@@ -10,6 +11,7 @@
 #include <unistd.h>
 
 #include "hjarl/nn/serialisation.hpp"
+#include "hjarl/worker/rollout_worker.hpp"
 #include "hjarl/worker/training.hpp"
 
 namespace hjarl::worker {
@@ -183,6 +185,70 @@ TEST(Training, ConfigErrorsNameTheKey) {
   bad = base;
   bad.replace(bad.find("algorithm: ppo"), 14, "algorithm: ppo_random");
   EXPECT_EQ(config_from(bad).task.disturbance.kind, sim::DisturbanceKind::random);
+}
+
+}  // namespace
+}  // namespace hjarl::worker
+
+namespace hjarl::worker {
+namespace {
+
+// Workers may leave: the learner needs num_envs x num_steps steps of its version and does not care who sends
+// them. When worker 1 stops for good, worker 0 (resend_after_seconds) acts again with the weights it has and
+// fills the batch, so training goes on; the experience lost is only the part worker 1 never sent.
+TEST(Training, ALearnerKeepsTrainingWhenAWorkerLeaves) {
+  using namespace std::chrono_literals;
+  sim::TaskConfig task;
+  task.name = "pendulum";
+  task.env = sim::PendulumConfig{};
+  rl::InProcessWeights weights;
+  rl::InProcessExperienceQueue queue(8);
+  rl::RecordingStatsSink stats;
+  rl::LearnerConfig lc;
+  lc.run_id = "leave";
+  lc.num_envs = 2;
+  lc.num_steps = 32;
+  lc.total_steps = 6 * 2 * 32;
+  lc.network.obs_dim = 3;
+  lc.network.act_dim = 1;
+  lc.network.actor_hidden = {8};
+  lc.network.critic_hidden = {8};
+  lc.receive_timeout = 10ms;
+  rl::Learner learner(lc, weights, queue, stats);
+
+  std::vector<std::unique_ptr<RolloutWorker>> workers;
+  for (int w = 0; w < 2; ++w) {
+    RolloutWorkerConfig wc;
+    wc.worker_index = w;
+    wc.num_envs = 1;
+    wc.num_steps = 32;
+    wc.run_id = "leave";
+    wc.poll = 5ms;
+    wc.resend_after_seconds = w == 0 ? 0.2 : 0.0;
+    workers.push_back(std::make_unique<RolloutWorker>(wc, task, [](const std::string&) { return nullptr; }, weights, queue));
+  }
+  std::atomic<bool> stop0{false}, stop1{false};
+  std::thread t0([&] { workers[0]->run(stop0); });
+  std::thread t1([&] { workers[1]->run(stop1); });
+  learner.publish_weights();
+  ASSERT_TRUE(learner.update());
+  ASSERT_TRUE(learner.update());
+  stop1 = true;  // worker 1 leaves
+  t1.join();
+  const auto t_leave = std::chrono::steady_clock::now();
+  while (!learner.done()) ASSERT_TRUE(learner.update());
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t_leave).count(), 20.0);
+  stop0 = true;
+  weights.close();
+  queue.close();
+  t0.join();
+
+  const auto samples = stats.samples();
+  ASSERT_EQ(samples.size(), 6u);
+  EXPECT_EQ(samples.back().total_steps, 6u * 64);
+  // After worker 1 left, every update was made of worker 0's batches alone.
+  EXPECT_EQ(samples.back().timing("batches"), 2.0);
+  EXPECT_GE(workers[0]->batches_sent(), 8u);
 }
 
 }  // namespace
