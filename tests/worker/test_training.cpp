@@ -81,6 +81,18 @@ TEST(Training, ResumeReproducesTheUninterruptedRunBitForBit) {
   other.replace(other.find("seed: 3"), 7, "seed: 4");
   const auto c = train_in_process(config_from(other), std::nullopt, nullptr, nullptr);
   EXPECT_NE(rl::read_file(c.policy_dir / "policy.hjnn"), rl::read_file(a.policy_dir / "policy.hjnn"));
+
+  // A fresh run into a folder with checkpoints is refused unless told to overwrite.
+  try {
+    train_in_process(config_from(pendulum_yaml(straight, 6)), std::nullopt, nullptr, nullptr);
+    FAIL() << "a second fresh run mixed its checkpoints with the first's";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("--resume"), std::string::npos) << e.what();
+  }
+  TrainConfig again = config_from(pendulum_yaml(straight, 6));
+  again.overwrite = true;
+  const auto a2 = train_in_process(again, std::nullopt, nullptr, nullptr);
+  EXPECT_EQ(rl::read_file(a2.policy_dir / "policy.hjnn"), rl::read_file(b2.policy_dir / "policy.hjnn"));
   for (const auto& d : {straight, split}) fs::remove_all(d);
 }
 

@@ -54,6 +54,7 @@ TrainConfig read_train_config(const config::Document& doc_in) {
   l.total_steps = run.get_in_range<std::int64_t>("total_steps", 1, std::int64_t{1} << 50);
   c.workers = run.get_in_range("workers", 1, 1024, 1);
   c.output_dir = run.get<std::string>("output_dir", "results/train/" + c.name);
+  c.overwrite = run.get<bool>("overwrite", false);
   l.checkpoint_every = run.get_in_range<std::int64_t>("checkpoint_every", 0, std::int64_t{1} << 40, 50);
   l.keep_checkpoints = run.get_in_range("keep_checkpoints", 1, 1000, 2);
   c.queue_capacity = static_cast<std::size_t>(run.get_in_range<std::int64_t>("queue_capacity", 0, 1 << 20, 0));
@@ -306,6 +307,14 @@ TrainResult train_in_process(const TrainConfig& config, const std::optional<fs::
   fs::create_directories(config.output_dir);
   rl::LearnerConfig lc = config.learner;
   lc.checkpoint_dir = config.output_dir / "checkpoints";
+  if (!resume && fs::exists(lc.checkpoint_dir / "latest")) {
+    if (!config.overwrite) {
+      throw std::runtime_error(config.output_dir.string() + " already holds the checkpoints of a run: continue it with " +
+                               "--resume " + lc.checkpoint_dir.string() + ", or start afresh with --set run.overwrite=true " +
+                               "or another --out");
+    }
+    fs::remove_all(lc.checkpoint_dir);
+  }
 
   rl::InProcessWeights weights;
   rl::InProcessExperienceQueue queue(config.queue_capacity > 0 ? config.queue_capacity

@@ -5,7 +5,7 @@
 // command line and prints.
 //
 // Configuration (configs/train/*.yaml), every key typed and checked, unknown keys are errors:
-//   run:        name, seed, total_steps, workers, output_dir, checkpoint_every, keep_checkpoints, queue_capacity,
+//   run:        name, seed, total_steps, workers, output_dir, overwrite, checkpoint_every, keep_checkpoints, queue_capacity,
 //               value_function_dir (results/value_functions), solve_config (configs/sig_game.yaml, named in the
 //               error when a value function is missing), resend_after_seconds
 //   algorithm:  ppo | ppo_random | hjarl (decides the default disturbance: none, random, the task's HJ one)
@@ -38,6 +38,7 @@ struct TrainConfig {
   std::string name = "run";
   int workers = 1;
   std::filesystem::path output_dir;   // checkpoints/, stats.jsonl, policy/
+  bool overwrite = false;             // a fresh run into an output_dir holding checkpoints: false refuses, true clears them
   std::size_t queue_capacity = 0;     // experience batches; 0: 2 x workers
   double resend_after_seconds = 0.0;
   std::string value_function_dir = "results/value_functions";
@@ -93,7 +94,8 @@ struct TrainResult {
 };
 
 // The learner on the calling thread and config.workers worker threads; stops early when *stop turns true
-// (then checkpoints). `resume`: a checkpoint folder or directory (Learner::resume), whose worker states are
+// (then checkpoints). A fresh run (no `resume`) into an output_dir that already holds checkpoints is refused
+// unless config.overwrite, which removes them first (a second run's checkpoints must not mix with the first's). `resume`: a checkpoint folder or directory (Learner::resume), whose worker states are
 // restored too. `progress` (optional) receives every stats sample besides the JSON-lines log.
 TrainResult train_in_process(const TrainConfig& config, const std::optional<std::filesystem::path>& resume,
                              rl::StatsSink* progress, const std::atomic<bool>* stop);
