@@ -1,5 +1,7 @@
 // hjarl_rl: one full PPO update with the paper's game settings (2048 steps x 4 envs = 8192 samples,
-// minibatches of 64, 15 epochs, 64-64 tanh, no KL early stop so that every epoch runs), and GAE over that batch.
+// minibatches of 64, 15 epochs, 64-64 tanh, no KL early stop so that every epoch runs), GAE over that batch, and
+// the learner's whole update (receiving the experience batches, laying them out, bootstrapping, GAE, PPO,
+// publishing the weights) with the same settings.
 //   build/bin/bench_rl
 #include <random>
 
@@ -7,6 +9,7 @@
 
 #include "hjarl/nn/gaussian.hpp"
 #include "hjarl/nn/init.hpp"
+#include "hjarl/rl/learner.hpp"
 #include "hjarl/rl/ppo.hpp"
 
 namespace {
@@ -74,6 +77,78 @@ void BM_Gae8192(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * buffer.size());
 }
 BENCHMARK(BM_Gae8192)->Unit(benchmark::kMicrosecond);
+
+// Hands the learner the same four one-environment batches (2048 steps each) of whatever version it is at.
+class ReplayedExperience final : public rl::ExperienceSource {
+ public:
+  ReplayedExperience() {
+    std::mt19937_64 rng(3);
+    for (int w = 0; w < 4; ++w) {
+      rl::ExperienceBatchData b;
+      b.sender_id = "worker/" + std::to_string(w);
+      b.run_id = "bench";
+      b.env_count = 1;
+      b.steps = 2048;
+      b.observation_dim = 4;
+      b.action_dim = 2;
+      const std::size_t n = b.num_samples();
+      for (std::size_t i = 0; i < 4 * n; ++i) b.observations.push_back(static_cast<float>(nn::standard_normal(rng)));
+      for (std::size_t i = 0; i < 2 * n; ++i) b.actions.push_back(static_cast<float>(nn::standard_normal(rng)));
+      b.log_probs.assign(n, -2.8f);
+      b.values.assign(n, 0.0f);
+      for (std::size_t i = 0; i < n; ++i) b.rewards.push_back(static_cast<float>(nn::standard_normal(rng)));
+      b.terminated.assign(n, 0);
+      b.truncated.assign(n, 0);
+      b.terminated[997] = 1;
+      b.truncated[1999] = 1;
+      b.bootstrap_observations.assign(4, 0.5f);
+      b.last_observations.assign(4, 0.1f);
+      batches_.push_back(std::move(b));
+    }
+  }
+  const rl::Learner* learner = nullptr;
+  std::optional<rl::ExperienceBatchData> receive(std::chrono::milliseconds) override {
+    rl::ExperienceBatchData b = batches_[next_++ % batches_.size()];
+    b.policy_version = learner->version();
+    return b;
+  }
+
+ private:
+  std::vector<rl::ExperienceBatchData> batches_;
+  std::size_t next_ = 0;
+};
+
+struct NullWeights final : rl::WeightsPublisher {
+  void publish(const rl::PolicyWeightsMessage&) override {}
+};
+struct NullStats final : rl::StatsSink {
+  void publish(const rl::LearnerStatsData&) override {}
+};
+
+void BM_LearnerUpdatePaperGame(benchmark::State& state) {
+  rl::LearnerConfig c;
+  c.run_id = "bench";
+  c.num_envs = 4;
+  c.num_steps = 2048;
+  c.total_steps = std::int64_t{1} << 40;
+  c.network.obs_dim = 4;
+  c.network.act_dim = 2;
+  c.ppo.num_minibatches = 128;
+  c.ppo.update_epochs = 15;
+  c.ppo.target_kl = 0.0;
+  c.normalize_observations = state.range(0) != 0;
+  ReplayedExperience experience;
+  NullWeights weights;
+  NullStats stats;
+  rl::Learner learner(c, weights, experience, stats);
+  experience.learner = &learner;
+  for (auto _ : state) {
+    const bool updated = learner.update();
+    benchmark::DoNotOptimize(updated);
+  }
+  state.SetItemsProcessed(state.iterations() * c.steps_per_update() * c.ppo.update_epochs);
+}
+BENCHMARK(BM_LearnerUpdatePaperGame)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
