@@ -199,6 +199,33 @@ TEST(Training, ConfigErrorsNameTheKey) {
   EXPECT_EQ(config_from(bad).task.disturbance.kind, sim::DisturbanceKind::random);
 }
 
+TEST(Training, HjarlLevelHistogramBinsAreCentredOnTheLevels) {
+  const std::string yaml =
+      "run: {name: q, total_steps: 100000}\n"
+      "algorithm: hjarl\n"
+      "task: {name: quadrotor, disturbance: {kind: hj_boltzmann, value_function: quadrotor, temperature: 0.5,\n"
+      "       levels: {from: 0.0, to: 2.0, count: 21}}}\n"
+      "rollout: {num_envs: 4, num_steps: 512}\n";
+  const TrainConfig c = config_from(yaml);
+  EXPECT_EQ(c.task.disturbance.kind, sim::DisturbanceKind::hj_boltzmann);
+  ASSERT_EQ(c.learner.level_edges.size(), 22u);  // 21 bins, one per level
+  EXPECT_NEAR(c.learner.level_edges.front(), -0.05, 1e-12);
+  EXPECT_NEAR(c.learner.level_edges[1], 0.05, 1e-12);
+  EXPECT_NEAR(c.learner.level_edges.back(), 2.05, 1e-12);
+  EXPECT_EQ(c.learner.network.obs_dim, 17);  // the quadrotor's observation (REFERENCE.md 3)
+  EXPECT_EQ(c.learner.network.act_dim, 4);
+  // hjarl against no HJ source is not HJARL.
+  std::string wrong = yaml;
+  const auto from = wrong.find("disturbance: {"), to = wrong.find("}}}") + 2;
+  wrong.replace(from, to - from, "disturbance: {kind: random}");
+  try {
+    config_from(wrong);
+    FAIL();
+  } catch (const config::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("task.disturbance.kind"), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace hjarl::worker
 
