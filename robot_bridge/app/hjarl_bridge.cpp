@@ -1,0 +1,97 @@
+// hjarl-bridge: plays the Dubins reach-avoid game with two ROS 2 robots (TurtleBot3 Burgers or hjarl-tb3-sim)
+// over plain DDS. Parses the CLI, builds the BridgeApp and routes SIGINT/SIGTERM to stop(); the app sends zero
+// velocity on every exit path.
+#include <csignal>
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include "hjarl/bridge/bridge_app.hpp"
+#include "hjarl/bridge/cli_parsing.hpp"
+
+namespace {
+hjarl::bridge::BridgeApp* g_app = nullptr;
+extern "C" void on_signal(int) {
+  if (g_app) g_app->stop();
+}
+
+hjarl::bridge::ArenaFrame frame_from(const std::string& flag, const std::string& text) {
+  const auto v = hjarl::bridge::parse_numbers(flag, text, 3);
+  return {v[0], v[1], v[2]};
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace hjarl::bridge;
+  CLI::App cli{"hjarl-bridge: the Dubins reach-avoid game on two ROS 2 robots (rt/<ns>/odom in, rt/<ns>/cmd_vel out)"};
+  BridgeOptions o;
+  int domain = -1;
+  std::string transport = "automatic", arena = "0,0,0", defender_frame, attacker_frame, destination;
+  double turn_rate = 1.0, attacker_turn_rate = -1.0, speed = 0.22, time_limit = 15.0, capture = 0.30;
+  cli.add_option("--domain", domain, "DDS domain id (default: ROS_DOMAIN_ID, else 0)");
+  cli.add_option("--transport", transport, "automatic | udp | shm");
+  cli.add_option("--profiles", o.profiles_file, "Fast DDS XML profiles file");
+  cli.add_option("--defender-ns", o.defender_ns, "defender's ROS 2 namespace (empty: rt/odom, rt/cmd_vel)")->capture_default_str();
+  cli.add_option("--attacker-ns", o.attacker_ns, "attacker's ROS 2 namespace")->capture_default_str();
+  cli.add_option("--defender", o.defender, "pursuit (rehearsal) or an exported policy folder (hjarl train)")->capture_default_str();
+  cli.add_option("--attacker", o.attacker, "hj (1v0 value function, bang-bang) | scripted | manual (observed only)")->capture_default_str();
+  cli.add_option("--value-function", o.value_function, "dubins_1v0 file for --attacker hj");
+  cli.add_option("--turn-rate", turn_rate, "turn-rate limit of the defender (and attacker), rad/s, <= 2.84")->capture_default_str();
+  cli.add_option("--attacker-turn-rate", attacker_turn_rate, "attacker's turn-rate limit (default: --turn-rate)");
+  cli.add_option("--speed", speed, "constant forward speed, m/s, <= 0.22")->capture_default_str();
+  cli.add_option("--arena", arena, "x,y,rotation: the arena centre and game x axis in both robots' odometry frames")->capture_default_str();
+  cli.add_option("--defender-frame", defender_frame, "x,y,rotation for the defender's odometry frame only");
+  cli.add_option("--attacker-frame", attacker_frame, "x,y,rotation for the attacker's odometry frame only");
+  cli.add_option("--destination", destination, "xmin,xmax,ymin,ymax of the destination (game frame)");
+  cli.add_option("--capture-radius", capture, "m")->capture_default_str();
+  cli.add_option("--time-limit", time_limit, "s per game")->capture_default_str();
+  cli.add_option("--stale-after", o.game.safety.stale_after, "s without odometry before stopping")->capture_default_str();
+  cli.add_option("--estop-topic", o.estop_topic, "any sample stops both robots (geometry_msgs/Twist)")->capture_default_str();
+  cli.add_option("--log", o.log_path, "JSON-lines file, one line per game (appended)")->capture_default_str();
+  cli.add_option("--games", o.games, "games to play")->capture_default_str();
+  cli.add_option("--pause", o.pause_between_games, "s of zero commands between games")->capture_default_str();
+  cli.add_option("--start-timeout", o.start_timeout, "s to wait for both robots' odometry")->capture_default_str();
+  cli.add_option("--rate", o.rate, "control rate, Hz")->capture_default_str();
+  CLI11_PARSE(cli, argc, argv);
+  // stdout carries the JSON lines; every log line goes to stderr.
+  spdlog::set_default_logger(spdlog::stderr_color_mt("hjarl-bridge"));
+
+  try {
+    o.domain_id = resolve_domain_id(domain);
+    o.transport = hjarl::dds::transport_from_string(transport);
+    o.defender_frame = o.attacker_frame = frame_from("--arena", arena);
+    if (!defender_frame.empty()) o.defender_frame = frame_from("--defender-frame", defender_frame);
+    if (!attacker_frame.empty()) o.attacker_frame = frame_from("--attacker-frame", attacker_frame);
+    o.game.defender_limits = {speed, turn_rate};
+    o.game.attacker_limits = {speed, attacker_turn_rate > 0 ? attacker_turn_rate : turn_rate};
+    try {
+      o.game.defender_limits.validate();
+      o.game.attacker_limits.validate();
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(std::string("--speed/--turn-rate/--attacker-turn-rate: ") + e.what());
+    }
+    o.game.game.speed = speed;
+    if (!(capture > 0)) throw std::invalid_argument("--capture-radius must be > 0");
+    o.game.game.capture_radius = capture;
+    if (!(time_limit > 0)) throw std::invalid_argument("--time-limit must be > 0");
+    o.game.game.max_steps = static_cast<int>(std::lround(time_limit / o.game.game.dt));
+    if (!destination.empty()) {
+      const auto d = parse_numbers("--destination", destination, 4);
+      if (!(d[0] < d[1] && d[2] < d[3])) throw std::invalid_argument("--destination " + destination + ": need xmin < xmax, ymin < ymax");
+      o.game.game.destinations = {{d[0], d[1], d[2], d[3]}};
+    }
+    if (!(o.game.safety.stale_after > 0)) throw std::invalid_argument("--stale-after must be > 0");
+    BridgeApp app(o);
+    g_app = &app;
+    std::signal(SIGINT, on_signal);
+    std::signal(SIGTERM, on_signal);
+    const int code = app.run();
+    g_app = nullptr;
+    return code;
+  } catch (const std::exception& e) {
+    spdlog::error("hjarl-bridge: {}", e.what());
+    return 1;
+  }
+}

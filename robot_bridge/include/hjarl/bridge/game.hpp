@@ -1,0 +1,100 @@
+#pragma once
+// One game of the Dubins reach-avoid game played by two robots, without any DDS: odometry readings in,
+// commands out, safety decided by the SafetySupervisor, one GameRecord per game.
+//
+// Phases:
+//   waiting   until both robots have a fresh valid reading (younger than stale_after); zero commands are
+//             sent meanwhile (a robot may still be driving a previous process's command)
+//   playing   every tick: supervisor check (staleness), referee (arrival first, then capture, then the time
+//             limit, as the environment), the controllers' turns clamped and quantised; any stop reason ends
+//             the game with zero commands
+//   finished  zero commands forever (the process sends them until it exits)
+// linear.x is the game's constant speed (0.22 m/s) while playing.
+//
+// Not thread-safe: the DDS wiring serialises on_reading() and tick() with one mutex.
+#include <array>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "hjarl/bridge/commands.hpp"
+#include "hjarl/bridge/controllers.hpp"
+#include "hjarl/bridge/safety.hpp"
+#include "hjarl/sim/environment.hpp"
+#include "hjarl/sim/reach_avoid_dubins.hpp"
+
+namespace hjarl::bridge {
+
+struct GameConfig {
+  sim::ReachAvoidDubinsConfig game;   // speed, turn rates, capture radius, destinations, dt, max_steps, arena
+  CommandLimits defender_limits;      // max_angular = the turn rate (default 1.0, hardware 2.84)
+  CommandLimits attacker_limits;
+  SafetyLimits safety;
+};
+
+// Outcome of a state by the game's rules: arrival (attacker in a destination) first, then capture
+// (|pA - pD| <= capture radius), then the time limit (elapsed >= max_steps x dt); running otherwise.
+sim::Outcome referee(const sim::ReachAvoidDubinsConfig& game, const GameState& s, double elapsed);
+
+struct GameStep {
+  double t = 0.0;                   // s since the game's start
+  GameState state{};                // game frame
+  Command defender, attacker;       // as sent (clamped, quantised)
+  std::array<double, 2> odometry_age{};  // s between each robot's last reading and this command
+};
+
+struct GameRecord {
+  int game = 0;                     // 1, 2, ... within the process
+  std::string defender, attacker;   // controller names ("manual" when observed only)
+  GameState initial_state{};
+  std::vector<GameStep> steps;
+  std::string outcome;              // captured | attacker_arrived | time_limit | aborted
+  StopReason stop_reason = StopReason::none;
+  int stop_robot = kNoRobot;
+  double duration = 0.0;
+  nlohmann::json to_json() const;   // one line of the games log
+};
+
+enum class Phase { waiting, playing, finished };
+
+struct TickOutput {
+  Command defender, attacker;   // to send now
+  bool send_attacker = true;    // false in manual mode: the bridge never commands the attacker
+  Phase phase = Phase::waiting;
+  bool game_ended = false;      // this tick ended the game: record() is complete
+};
+
+class GameRunner {
+ public:
+  // attacker == nullptr: manual attacker (observed only).
+  GameRunner(GameConfig config, std::unique_ptr<TurnController> defender, std::unique_ptr<TurnController> attacker,
+             int game_number = 1);
+
+  void on_reading(int robot, const OdometryReading& r);
+  void trip(StopReason reason) { pending_trip_ = pending_trip_ == StopReason::none ? reason : pending_trip_; }
+  TickOutput tick(double now);
+
+  Phase phase() const { return phase_; }
+  const GameRecord& record() const { return record_; }
+  const SafetySupervisor& supervisor() const { return supervisor_; }
+  // Starts another game (new record, supervisor reset at the next start) with the same controllers.
+  void next_game();
+
+ private:
+  GameState current_state() const;
+  void finish(double now);
+
+  GameConfig config_;
+  std::unique_ptr<TurnController> defender_, attacker_;
+  SafetySupervisor supervisor_;
+  Phase phase_ = Phase::waiting;
+  std::array<std::optional<OdometryReading>, 2> latest_{};
+  StopReason pending_trip_ = StopReason::none;
+  double start_ = 0.0;
+  GameRecord record_;
+};
+
+}  // namespace hjarl::bridge

@@ -1,0 +1,176 @@
+#include "hjarl/bridge/bridge_app.hpp"
+
+#include <chrono>
+#include <fstream>
+#include <iostream>
+#include <mutex>
+#include <thread>
+
+#include <spdlog/spdlog.h>
+
+#include "hjarl/bridge/ros2_wire.hpp"
+#include "hjarl/dds/endpoint.hpp"
+#include "hjarl/dds/message_types.hpp"
+
+namespace hjarl::bridge {
+
+namespace {
+
+using Twist = geometry_msgs::msg::Twist;
+using Odometry = nav_msgs::msg::Odometry;
+
+double steady_seconds() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+// Sends zero and waits for the robot's reader to acknowledge it: a reliable sample still in the writer's
+// queue when the writer is deleted may never arrive, and the robot would drive on.
+void send_zero_and_wait(dds::Writer<Twist>& w) {
+  const Twist zero = twist_of({});
+  w.write(zero);
+  w.get().wait_for_acknowledgments(eprosima::fastrtps::Duration_t(1, 0));
+}
+
+}  // namespace
+
+BridgeApp::BridgeApp(BridgeOptions options) : options_(std::move(options)) {
+  auto& g = options_.game;
+  g.game.defender_max_turn = g.defender_limits.max_angular;
+  g.game.attacker_max_turn = g.attacker_limits.max_angular;
+  g.game.speed = std::min(g.game.speed, g.defender_limits.max_linear);
+  if (options_.defender == "pursuit") {
+    defender_ = std::make_unique<PursuitDefender>(g.defender_limits.max_angular);
+  } else {
+    defender_ = std::make_unique<PolicyDefender>(options_.defender, g.defender_limits.max_angular);
+  }
+  if (options_.attacker == "hj") {
+    if (options_.value_function.empty())
+      throw std::invalid_argument("--attacker hj needs --value-function FILE (dubins_1v0, configs/dubins_game.yaml)");
+    attacker_ = make_hj_attacker(options_.value_function, g.game);
+  } else if (options_.attacker == "scripted") {
+    attacker_ = make_scripted_attacker(g.game);
+  } else if (options_.attacker != "manual") {
+    throw std::invalid_argument("--attacker " + options_.attacker + ": expected hj, scripted or manual");
+  }
+  if (!(options_.rate > 0 && options_.rate <= 1000)) throw std::invalid_argument("--rate must be in (0, 1000] Hz");
+  if (options_.games < 1) throw std::invalid_argument("--games must be at least 1");
+}
+
+BridgeApp::~BridgeApp() = default;
+
+int BridgeApp::run() {
+  const bool manual = attacker_ == nullptr;
+  GameRunner runner(options_.game, std::move(defender_), std::move(attacker_));
+  std::mutex mutex;
+
+  dds::ParticipantOptions po;
+  po.domain_id = options_.domain_id;
+  po.name = "hjarl-bridge";
+  po.transport = options_.transport;
+  po.profiles_file = options_.profiles_file;
+  dds::Participant participant(po);
+
+  const std::string names[2] = {options_.defender_ns, options_.attacker_ns};
+  const ArenaFrame frames[2] = {options_.defender_frame, options_.attacker_frame};
+  std::unique_ptr<dds::Writer<Twist>> cmd[2];
+  cmd[kDefender] = std::make_unique<dds::Writer<Twist>>(participant, ros2_topic(names[kDefender], "cmd_vel"),
+                                                        dds::TopicKind::ros2_default);
+  if (!manual)
+    cmd[kAttacker] = std::make_unique<dds::Writer<Twist>>(participant, ros2_topic(names[kAttacker], "cmd_vel"),
+                                                          dds::TopicKind::ros2_default);
+  std::unique_ptr<dds::Reader<Odometry>> odom[2];
+  for (int robot : {kDefender, kAttacker}) {
+    odom[robot] = std::make_unique<dds::Reader<Odometry>>(
+        participant, ros2_topic(names[robot], "odom"), dds::TopicKind::ros2_default,
+        [&, robot](Odometry& m, const dds::SampleInfo&) {
+          const OdometryReading r = reading_from_odometry(m, frames[robot], steady_seconds());
+          std::lock_guard lock(mutex);
+          runner.on_reading(robot, r);
+        });
+  }
+  std::atomic<bool> estop{false};
+  dds::Reader<Twist> estop_reader(participant, options_.estop_topic, dds::TopicKind::ros2_default,
+                                  [&](Twist&, const dds::SampleInfo&) { estop.store(true); });
+
+  std::ofstream log(options_.log_path, std::ios::app);
+  if (!log) throw std::runtime_error("--log " + options_.log_path.string() + ": cannot open for appending");
+  spdlog::info("bridge: defender {} on {}, attacker {} on {}, domain {}, {} Hz, games to {}",
+               runner.record().defender.empty() ? options_.defender : runner.record().defender,
+               ros2_topic(names[kDefender], "odom"), manual ? "manual" : options_.attacker,
+               ros2_topic(names[kAttacker], "odom"), participant.domain_id(), options_.rate, options_.log_path.string());
+
+  const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+      std::chrono::duration<double>(1.0 / options_.rate));
+  auto next = std::chrono::steady_clock::now();
+  const double started = steady_seconds();
+  double waiting_since = started, finished_at = 0.0;
+  int games_done = 0, exit_code = kExitGamesPlayed;
+  bool estop_reported = false;
+  for (;;) {
+    next += period;
+    std::this_thread::sleep_until(next);
+    const double now = steady_seconds();
+    TickOutput out;
+    {
+      std::lock_guard lock(mutex);
+      if (estop.load()) runner.trip(StopReason::estop);
+      if (stop_requested_.load()) runner.trip(StopReason::shutdown);
+      out = runner.tick(now);
+    }
+    cmd[kDefender]->write(twist_of(out.defender));
+    if (cmd[kAttacker]) cmd[kAttacker]->write(twist_of(out.attacker));
+
+    if (estop.load() && !estop_reported) {
+      spdlog::warn("bridge: e-stop on {}: both robots stopped, latched until restart", options_.estop_topic);
+      estop_reported = true;
+    }
+    if (out.game_ended) {
+      const GameRecord& rec = runner.record();
+      log << rec.to_json().dump() << '\n' << std::flush;
+      double age_sum = 0, age_max = 0;
+      for (const auto& s : rec.steps)
+        for (double a : s.odometry_age) age_sum += a, age_max = std::max(age_max, a);
+      const double age_mean = rec.steps.empty() ? 0.0 : age_sum / (2.0 * static_cast<double>(rec.steps.size()));
+      nlohmann::json summary = {{"game", rec.game},           {"outcome", rec.outcome},
+                                {"stop_reason", std::string(stop_reason_name(rec.stop_reason))},
+                                {"stop_robot", std::string(robot_name(rec.stop_robot))},
+                                {"steps", rec.steps.size()},  {"duration", rec.duration},
+                                {"initial_state", rec.initial_state}, {"final_state", rec.steps.back().state},
+                                {"odometry_age_mean", age_mean}, {"odometry_age_max", age_max}};
+      std::cout << summary.dump() << std::endl;
+      if (rec.stop_reason != StopReason::game_over) {
+        spdlog::warn("bridge: game {} aborted: {} ({}); robots stopped", rec.game, stop_reason_name(rec.stop_reason),
+                     robot_name(rec.stop_robot));
+        exit_code = kExitSafetyStop;
+      } else {
+        spdlog::info("bridge: game {} over: {} after {:.2f} s", rec.game, rec.outcome, rec.duration);
+      }
+      ++games_done;
+      finished_at = now;
+    }
+    if (runner.phase() == Phase::finished) {
+      const bool aborted = runner.record().stop_reason != StopReason::game_over;
+      if (stop_requested_.load() || estop.load() || aborted || games_done >= options_.games) {
+        if (games_done < options_.games && exit_code == kExitGamesPlayed) exit_code = kExitSafetyStop;
+        break;
+      }
+      if (now - finished_at >= options_.pause_between_games) {
+        runner.next_game();
+        waiting_since = now;
+      }
+    } else if (runner.phase() == Phase::waiting && now - waiting_since > options_.start_timeout) {
+      spdlog::error("bridge: no fresh odometry from both robots within {} s (defender {}: {} writer(s), attacker {}: {} "
+                    "writer(s) matched)", options_.start_timeout, ros2_topic(names[kDefender], "odom"),
+                    odom[kDefender]->matched(), ros2_topic(names[kAttacker], "odom"), odom[kAttacker]->matched());
+      exit_code = kExitNoOdometry;
+      break;
+    }
+  }
+  // Zero for every commanded robot, acknowledged, before the writers disappear.
+  for (auto& w : cmd)
+    if (w) send_zero_and_wait(*w);
+  for (auto& r : odom) r.reset();  // no more callbacks into runner
+  return exit_code;
+}
+
+}  // namespace hjarl::bridge

@@ -1,0 +1,144 @@
+#include "hjarl/bridge/game.hpp"
+
+#include <cmath>
+
+#include "hjarl/sim/reach_avoid_sig.hpp"
+
+namespace hjarl::bridge {
+
+sim::Outcome referee(const sim::ReachAvoidDubinsConfig& game, const GameState& s, double elapsed) {
+  if (sim::in_destination(game.destinations, s[0], s[1])) return sim::Outcome::attacker_arrived;
+  if (std::hypot(s[0] - s[3], s[1] - s[4]) <= game.capture_radius) return sim::Outcome::captured;
+  // A small tolerance: 300 ticks of 0.05 s are 15 s, not 14.999999.
+  if (elapsed >= game.max_steps * game.dt - 1e-9) return sim::Outcome::time_limit;
+  return sim::Outcome::running;
+}
+
+nlohmann::json GameRecord::to_json() const {
+  nlohmann::json times = nlohmann::json::array(), states = nlohmann::json::array(),
+                 commands = nlohmann::json::array(), ages = nlohmann::json::array();
+  for (const auto& s : steps) {
+    times.push_back(s.t);
+    states.push_back(s.state);
+    commands.push_back({s.defender.linear, s.defender.angular, s.attacker.linear, s.attacker.angular});
+    ages.push_back(s.odometry_age);
+  }
+  return {{"game", game},
+          {"defender", defender},
+          {"attacker", attacker},
+          {"initial_state", initial_state},
+          {"outcome", outcome},
+          {"stop_reason", std::string(stop_reason_name(stop_reason))},
+          {"stop_robot", std::string(robot_name(stop_robot))},
+          {"length", steps.size()},
+          {"duration", duration},
+          {"state_names", {"xA", "yA", "thA", "xD", "yD", "thD"}},
+          {"command_names", {"defender_linear", "defender_angular", "attacker_linear", "attacker_angular"}},
+          {"times", times},
+          {"states", states},
+          {"commands", commands},
+          {"odometry_age", ages}};
+}
+
+GameRunner::GameRunner(GameConfig config, std::unique_ptr<TurnController> defender,
+                       std::unique_ptr<TurnController> attacker, int game_number)
+    : config_(std::move(config)), defender_(std::move(defender)), attacker_(std::move(attacker)),
+      supervisor_(config_.safety) {
+  config_.defender_limits.validate();
+  config_.attacker_limits.validate();
+  if (!defender_) throw std::invalid_argument("GameRunner: a defender controller is required");
+  record_.game = game_number;
+}
+
+void GameRunner::next_game() {
+  const int n = record_.game + 1;
+  record_ = GameRecord{};
+  record_.game = n;
+  phase_ = Phase::waiting;
+  pending_trip_ = StopReason::none;
+}
+
+void GameRunner::on_reading(int robot, const OdometryReading& r) {
+  if (r.valid) latest_[static_cast<std::size_t>(robot)] = r;
+  // While playing every reading is checked as it arrives, so a jump between two ticks is not missed.
+  if (phase_ == Phase::playing) supervisor_.on_reading(robot, r);
+}
+
+GameState GameRunner::current_state() const {
+  const Pose2D& a = latest_[kAttacker]->pose;
+  const Pose2D& d = latest_[kDefender]->pose;
+  return {a.x, a.y, a.yaw, d.x, d.y, d.yaw};
+}
+
+void GameRunner::finish(double now) {
+  phase_ = Phase::finished;
+  record_.stop_reason = supervisor_.reason();
+  record_.stop_robot = supervisor_.robot();
+  record_.duration = now - start_;
+  if (record_.outcome.empty()) record_.outcome = "aborted";
+}
+
+TickOutput GameRunner::tick(double now) {
+  TickOutput out;
+  out.send_attacker = attacker_ != nullptr;
+  if (phase_ == Phase::waiting) {
+    if (pending_trip_ != StopReason::none) {
+      // Stopped before a game began (e-stop, shutdown): nothing to record.
+      phase_ = Phase::finished;
+      out.phase = phase_;
+      return out;
+    }
+    const auto fresh = [&](int robot) {
+      const auto& r = latest_[static_cast<std::size_t>(robot)];
+      return r && now - r->receive_time <= config_.safety.stale_after;
+    };
+    if (!fresh(kDefender) || !fresh(kAttacker)) {
+      out.phase = phase_;
+      return out;  // zero commands
+    }
+    phase_ = Phase::playing;
+    start_ = now;
+    supervisor_.reset(now);
+    for (int robot : {kDefender, kAttacker}) supervisor_.on_reading(robot, *latest_[static_cast<std::size_t>(robot)]);
+    record_.defender = defender_->name();
+    record_.attacker = attacker_ ? attacker_->name() : "manual";
+    record_.initial_state = current_state();
+  }
+  if (phase_ == Phase::finished) {
+    out.phase = phase_;
+    return out;
+  }
+  // playing
+  if (pending_trip_ != StopReason::none) supervisor_.trip(pending_trip_);
+  supervisor_.check(now);
+  const GameState s = current_state();
+  if (!supervisor_.stopped()) {
+    const sim::Outcome o = referee(config_.game, s, now - start_);
+    if (o != sim::Outcome::running) {
+      record_.outcome = std::string(sim::outcome_name(o));
+      supervisor_.trip(StopReason::game_over);
+    }
+  }
+  GameStep step;
+  step.t = now - start_;
+  step.state = s;
+  for (int robot : {kDefender, kAttacker})
+    step.odometry_age[static_cast<std::size_t>(robot)] = now - latest_[static_cast<std::size_t>(robot)]->receive_time;
+  if (supervisor_.stopped()) {
+    finish(now);
+    record_.steps.push_back(step);  // the final state, with the zero commands that stop the robots
+    out.phase = phase_;
+    out.game_ended = true;
+    return out;
+  }
+  const double speed = config_.game.speed;
+  step.defender = clamp_and_quantise({speed, defender_->turn(s)}, config_.defender_limits);
+  if (attacker_) step.attacker = clamp_and_quantise({speed, attacker_->turn(s)}, config_.attacker_limits);
+  record_.steps.push_back(step);
+  out.defender = step.defender;
+  out.attacker = step.attacker;
+  out.phase = phase_;
+  return out;
+}
+
+}  // namespace hjarl::bridge

@@ -1,0 +1,237 @@
+// hjarl-tb3-sim and hjarl-bridge as separate processes on an isolated DDS domain, the way they run against
+// real robots: a rehearsal game (pursuit defender, scripted attacker) played to capture with the robots left
+// at zero velocity; zero commands when the simulated robots' odometry dies (SIGKILL), when the bridge gets
+// SIGTERM, and on the e-stop topic. What the robots saw is read from the simulator's own report and from
+// the topics themselves (this test is a third DDS participant).
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <mutex>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "child_process.hpp"
+#include "hjarl/dds/endpoint.hpp"
+#include "hjarl/dds/message_types.hpp"
+#include "../support/test_domain.hpp"
+
+using namespace std::chrono_literals;
+using hjarl::testing::ChildProcess;
+using Twist = geometry_msgs::msg::Twist;
+using Odometry = nav_msgs::msg::Odometry;
+
+namespace {
+
+std::string tmp(const std::string& leaf) {
+  return (std::filesystem::temp_directory_path() / ("hjarl_bridge_" + std::to_string(getpid()) + "_" + leaf)).string();
+}
+
+// The last command seen on a cmd_vel topic, with its arrival time.
+struct CommandWatch {
+  std::mutex m;
+  Twist last;
+  int count = 0;
+  std::chrono::steady_clock::time_point at;
+  bool nonzero_seen = false;
+  void on(const Twist& t) {
+    std::lock_guard l(m);
+    last = t;
+    ++count;
+    at = std::chrono::steady_clock::now();
+    if (t.linear().x() != 0 || t.angular().z() != 0) nonzero_seen = true;
+  }
+  bool last_is_zero() {
+    std::lock_guard l(m);
+    return count > 0 && last.linear().x() == 0 && last.angular().z() == 0 && last.linear().y() == 0;
+  }
+};
+
+class BridgeProcesses : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    domain_ = std::to_string(hjarl::testing::exclusive_test_domain());
+    log_ = tmp(std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + ".jsonl");
+    std::filesystem::remove(log_);
+  }
+  void TearDown() override {
+    odom_readers_.clear();
+    if (HasFailure()) {
+      if (sim_) std::cerr << "---- tb3-sim stderr\n" << sim_->stderr_text();
+      if (bridge_) std::cerr << "---- bridge stderr\n" << bridge_->stderr_text();
+    }
+    std::filesystem::remove(log_);
+  }
+  void start_sim(const std::string& defender_pose, const std::string& attacker_pose) {
+    sim_ = std::make_unique<ChildProcess>(
+        "hjarl-tb3-sim",
+        std::vector<std::string>{"--domain", domain_, "--ns", "def", "--pose", defender_pose, "--ns", "att", "--pose", attacker_pose},
+        tmp("sim.err"));
+    const std::string ready = sim_->read_line(10s);
+    ASSERT_NE(ready.find("\"ready\":true"), std::string::npos) << ready << sim_->stderr_text();
+  }
+  void start_bridge(std::vector<std::string> extra = {}) {
+    std::vector<std::string> args{"--domain", domain_, "--defender-ns", "def", "--attacker-ns", "att", "--defender",
+                                  "pursuit", "--attacker", "scripted", "--log", log_, "--start-timeout", "10"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    bridge_ = std::make_unique<ChildProcess>("hjarl-bridge", args, tmp("bridge.err"));
+  }
+  // The simulator's exit report: one JSON line per robot, by namespace.
+  std::map<std::string, nlohmann::json> stop_sim() {
+    EXPECT_EQ(sim_->signal_and_wait(SIGTERM), 0);
+    std::map<std::string, nlohmann::json> out;
+    for (std::string line; !(line = sim_->read_line(2s)).empty();) {
+      const auto j = nlohmann::json::parse(line);
+      if (j.contains("ns")) out[j["ns"]] = j;
+    }
+    return out;
+  }
+  std::vector<nlohmann::json> games() {
+    std::vector<nlohmann::json> out;
+    std::ifstream in(log_);
+    for (std::string line; std::getline(in, line);) out.push_back(nlohmann::json::parse(line));
+    return out;
+  }
+  hjarl::dds::Participant& participant() {
+    if (!participant_) {
+      hjarl::dds::ParticipantOptions po;
+      po.domain_id = std::stoi(domain_);
+      po.name = "test_bridge";
+      participant_ = std::make_unique<hjarl::dds::Participant>(po);
+    }
+    return *participant_;
+  }
+  // Odometry twist of a robot (what the robot itself says it is doing), from a fresh sample.
+  // The newest sample is used: older ones may predate the last command.
+  std::pair<double, double> reported_velocity(const std::string& ns) {
+    auto& r = odom_readers_[ns];
+    if (!r) r = std::make_unique<hjarl::dds::Reader<Odometry>>(participant(), "rt/" + ns + "/odom",
+                                                                hjarl::dds::TopicKind::ros2_default);
+    Odometry m;
+    EXPECT_TRUE(r->take(m, 5s)) << "no odometry from " << ns;
+    while (r->take(m, 0s)) {
+    }
+    return {m.twist().twist().linear().x(), m.twist().twist().angular().z()};
+  }
+
+  std::string domain_, log_;
+  std::unique_ptr<ChildProcess> sim_, bridge_;
+  std::unique_ptr<hjarl::dds::Participant> participant_;
+  std::map<std::string, std::unique_ptr<hjarl::dds::Reader<Odometry>>> odom_readers_;
+};
+
+}  // namespace
+
+TEST_F(BridgeProcesses, RehearsalGameEndsInCaptureWithTheRobotsStopped) {
+  // Attacker at (-0.6, 0) heading for the destination (east), defender at (0.1, 0.1) facing it: closing at
+  // 0.44 m/s from 0.71 m, capture (0.30 m) after about a second.
+  start_sim("0.1,0.1,3.14159", "-0.6,0.0,0.0");
+  start_bridge();
+  const int code = bridge_->wait_exit(20s);
+  ASSERT_EQ(code, 0) << bridge_->stderr_text();
+  const auto summary = nlohmann::json::parse(bridge_->read_line(1s));
+  EXPECT_EQ(summary["outcome"], "captured");
+  EXPECT_LT(summary["odometry_age_mean"].get<double>(), 0.06);  // 20 Hz odometry read at 20 Hz
+
+  // The robots themselves report zero velocity after the bridge is gone.
+  for (const char* ns : {"def", "att"}) {
+    const auto [v, w] = reported_velocity(ns);
+    EXPECT_EQ(v, 0.0) << ns;
+    EXPECT_EQ(w, 0.0) << ns;
+  }
+  const auto report = stop_sim();
+  ASSERT_EQ(report.size(), 2u);
+  for (const auto& [ns, j] : report) {
+    EXPECT_EQ(j["last_command"], nlohmann::json({0.0, 0.0})) << ns;
+    EXPECT_GT(j["commands_received"].get<int>(), 10) << ns;
+  }
+  // Independently of the bridge's referee: where the simulator left the robots, they are within capture
+  // range (plus at most one 50 ms tick of both robots closing at 0.44 m/s before the zero arrived).
+  const auto& d = report.at("def")["pose"];
+  const auto& a = report.at("att")["pose"];
+  const double distance = std::hypot(d[0].get<double>() - a[0].get<double>(), d[1].get<double>() - a[1].get<double>());
+  EXPECT_LE(distance, 0.30) << distance;
+  EXPECT_GT(distance, 0.30 - 0.05) << distance;
+
+  const auto g = games();
+  ASSERT_EQ(g.size(), 1u);
+  EXPECT_EQ(g[0]["outcome"], "captured");
+  EXPECT_EQ(g[0]["stop_reason"], "game_over");
+  EXPECT_EQ(g[0]["defender"], "pursuit");
+  EXPECT_EQ(g[0]["attacker"], "scripted");
+  const auto& states = g[0]["states"];
+  ASSERT_GT(states.size(), 5u);
+  const auto& last = states.back();
+  EXPECT_LE(std::hypot(last[0].get<double>() - last[3].get<double>(), last[1].get<double>() - last[4].get<double>()), 0.30);
+  EXPECT_NEAR(g[0]["initial_state"][3].get<double>(), 0.1, 0.03);
+  // Every command but the final zero drives at the game's speed within the turn-rate limit.
+  const auto& commands = g[0]["commands"];
+  for (std::size_t k = 0; k + 1 < commands.size(); ++k) {
+    EXPECT_DOUBLE_EQ(commands[k][0].get<double>(), 0.22);
+    EXPECT_LE(std::fabs(commands[k][1].get<double>()), 1.0);
+  }
+  EXPECT_EQ(commands.back(), nlohmann::json({0.0, 0.0, 0.0, 0.0}));
+}
+
+TEST_F(BridgeProcesses, KilledRobotsGetZeroWithinTheStaleLimit) {
+  // Far apart: the game runs for several seconds.
+  start_sim("-0.9,-0.9,0.0", "-0.9,0.9,0.0");
+  CommandWatch def, att;
+  hjarl::dds::Reader<Twist> rd(participant(), "rt/def/cmd_vel", hjarl::dds::TopicKind::ros2_default,
+                               [&](Twist& t, const hjarl::dds::SampleInfo&) { def.on(t); });
+  hjarl::dds::Reader<Twist> ra(participant(), "rt/att/cmd_vel", hjarl::dds::TopicKind::ros2_default,
+                               [&](Twist& t, const hjarl::dds::SampleInfo&) { att.on(t); });
+  start_bridge();
+  ASSERT_TRUE(hjarl::dds::wait_until([&] { return def.nonzero_seen && att.nonzero_seen; }, 10s)) << bridge_->stderr_text();
+  std::this_thread::sleep_for(300ms);
+  ASSERT_FALSE(def.last_is_zero());
+  const auto killed = std::chrono::steady_clock::now();
+  sim_->signal_and_wait(SIGKILL);
+  // Stale after 0.5 s, noticed at the next 20 Hz tick.
+  ASSERT_TRUE(hjarl::dds::wait_until([&] { return def.last_is_zero() && att.last_is_zero(); }, 2s));
+  const double to_zero = std::chrono::duration<double>(def.at - killed).count();
+  EXPECT_GT(to_zero, 0.45);
+  EXPECT_LT(to_zero, 0.75);
+  EXPECT_EQ(bridge_->wait_exit(5s), 3);
+  EXPECT_TRUE(def.last_is_zero());
+  EXPECT_TRUE(att.last_is_zero());
+  const auto g = games();
+  ASSERT_EQ(g.size(), 1u);
+  EXPECT_EQ(g[0]["outcome"], "aborted");
+  EXPECT_EQ(g[0]["stop_reason"], "stale_odometry");
+}
+
+TEST_F(BridgeProcesses, SigtermOfTheBridgeStopsTheRobots) {
+  start_sim("-0.9,-0.9,0.0", "-0.9,0.9,0.0");
+  start_bridge();
+  ASSERT_TRUE(hjarl::dds::wait_until([&] { return reported_velocity("def").first > 0.0; }, 10s));
+  std::this_thread::sleep_for(200ms);
+  EXPECT_EQ(bridge_->signal_and_wait(SIGTERM), 3);  // a game was cut short
+  const auto report = stop_sim();
+  ASSERT_EQ(report.size(), 2u);
+  for (const auto& [ns, j] : report) {
+    EXPECT_EQ(j["last_command"], nlohmann::json({0.0, 0.0})) << ns;
+    EXPECT_EQ(j["applied"], nlohmann::json({0.0, 0.0})) << ns;
+  }
+  const auto g = games();
+  ASSERT_EQ(g.size(), 1u);
+  EXPECT_EQ(g[0]["stop_reason"], "shutdown");
+}
+
+TEST_F(BridgeProcesses, EstopStopsBothRobots) {
+  start_sim("-0.9,-0.9,0.0", "-0.9,0.9,0.0");
+  hjarl::dds::Writer<Twist> estop(participant(), "rt/hjarl/estop", hjarl::dds::TopicKind::ros2_default);
+  start_bridge();
+  ASSERT_TRUE(hjarl::dds::wait_until([&] { return reported_velocity("att").first > 0.0; }, 10s));
+  ASSERT_TRUE(estop.wait_for_readers(1, 5s));
+  estop.write(Twist{});
+  EXPECT_EQ(bridge_->wait_exit(5s), 3);
+  const auto report = stop_sim();
+  for (const auto& [ns, j] : report) EXPECT_EQ(j["last_command"], nlohmann::json({0.0, 0.0})) << ns;
+  const auto g = games();
+  ASSERT_EQ(g.size(), 1u);
+  EXPECT_EQ(g[0]["stop_reason"], "estop");
+}
