@@ -67,10 +67,10 @@ nlohmann::json summary(nlohmann::json j) {
   return j;
 }
 
+// One line per tenth of the work (and the last), so logs stay short.
 void progress_line(const char* what, std::int64_t done, std::int64_t total) {
-  std::fprintf(stderr, "\r%s %lld/%lld", what, static_cast<long long>(done), static_cast<long long>(total));
-  if (done == total) std::fprintf(stderr, "\n");
-  std::fflush(stderr);
+  if (done != total && (done * 10 / total) == ((done - 1) * 10 / total)) return;
+  std::fprintf(stderr, "  %s %lld/%lld\n", what, static_cast<long long>(done), static_cast<long long>(total));
 }
 
 // The SIG game of --task (configs/envs/*.yaml), or the defaults of reach_avoid_sig.hpp (the paper's game).

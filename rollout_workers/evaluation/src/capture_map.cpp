@@ -109,7 +109,7 @@ CaptureMapResult capture_map(Defender& defender, sim::DisturbanceSource& attacke
     captured.push_back(g.outcome == sim::Outcome::captured);
     predicted.push_back(g.hj_defender_wins);
     out.games.push_back(g);
-    if (progress && ((k + 1) % lat.points == 0 || k + 1 == total)) progress(k + 1, total);
+    if (progress) progress(k + 1, total);
   }
   out.agreement = binary_agreement(captured, predicted);
   out.value_slice = attacker_slice(vf_1v1, config.defender);
@@ -168,15 +168,20 @@ void write_capture_map_png(const CaptureMapResult& r, const std::filesystem::pat
     const auto p = L.to_pixel(x, y);
     return cv::Point2d(p[0], p[1]);
   };
-  // Cells: one lattice step wide, centred on each start.
-  const double h = r.config.lattice.step / 2;
-  for (const auto& g : r.games) {
+  // Cells: one lattice step wide, centred on each start. Edge k sits at lo - step/2 + k step; each edge's pixel is
+  // computed once so neighbouring cells share it (no seams from rounding the same edge two ways).
+  const Lattice& lat = r.config.lattice;
+  const auto edge_x = [&](int k) { return static_cast<int>(std::lround(L.to_pixel(lat.lo + lat.step * (k - 0.5), 0)[0])); };
+  const auto edge_y = [&](int k) { return static_cast<int>(std::lround(L.to_pixel(0, lat.lo + lat.step * (k - 0.5))[1])); };
+  for (std::size_t k = 0; k < r.games.size(); ++k) {
+    const auto& g = r.games[k];
+    const int i = static_cast<int>(k) % lat.points, j = static_cast<int>(k) / lat.points;
     const auto& c = g.outcome == sim::Outcome::captured           ? kCaptureColour
                     : g.outcome == sim::Outcome::attacker_arrived ? kArrivalColour
                                                                   : kTimeoutColour;
-    const cv::Point2d a = px(g.xA - h, g.yA + h), b = px(g.xA + h, g.yA - h);
-    cv::rectangle(img, cv::Point(int(std::lround(a.x)), int(std::lround(a.y))),
-                  cv::Point(int(std::lround(b.x)) - 1, int(std::lround(b.y)) - 1), bgr(c), cv::FILLED);
+    // Pixels [x0, x1) x [y1, y0): y grows downwards.
+    cv::rectangle(img, cv::Point(edge_x(i), edge_y(j + 1)), cv::Point(edge_x(i + 1) - 1, edge_y(j) - 1), bgr(c),
+                  cv::FILLED);
   }
   // Destination rectangles and the defender's capture disk.
   for (const auto& d : r.config.env.destinations) {
@@ -194,7 +199,7 @@ void write_capture_map_png(const CaptureMapResult& r, const std::filesystem::pat
                     "x_A", "y_A");
 
   // Title and numbers.
-  figure::put_text_centred(img, "Capture map: " + r.defender_name + " vs " + r.attacker_name + " attacker",
+  figure::put_text_centred(img, "Capture map: " + r.defender_name + " vs " + r.attacker_name,
                            L.left + L.size / 2, 30, 0.7, 2);
   const auto& a = r.agreement;
   figure::put_text_centred(img,
