@@ -22,3 +22,10 @@ endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/evaluation/CMakeLists.txt)
   add_subdirectory(evaluation)
 endif()
+
+# hjarl-worker: the rollout workers of a multi-process run, over DDS.
+if(TARGET hjarl_worker)
+  add_executable(hjarl-worker app/worker_main.cpp)
+  target_link_libraries(hjarl-worker PRIVATE hjarl_worker hjarl_channels_dds hjarl_value_service CLI11::CLI11
+    spdlog::spdlog nlohmann_json::nlohmann_json hjarl_options)
+endif()

@@ -5,3 +5,7 @@ target_link_libraries(hjarl_channels_dds PUBLIC hjarl_rl hjarl_dds PRIVATE hjarl
 
 add_executable(hjarl-monitor monitor_main.cpp)
 target_link_libraries(hjarl-monitor PRIVATE hjarl_channels_dds CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json hjarl_options)
+
+# The multi-process learner (the workers' executable is rollout_workers/app: hjarl-worker).
+add_executable(hjarl-learner learner_main.cpp)
+target_link_libraries(hjarl-learner PRIVATE hjarl_channels_dds hjarl_worker CLI11::CLI11 spdlog::spdlog hjarl_options)

@@ -109,6 +109,30 @@ TEST(DdsChannels, LateWorkerGetsTheLatestWeightsOfEachRole) {
   EXPECT_EQ(got.policy_version, 6u);
 }
 
+TEST(DdsChannels, WorkersFollowARestartedLearnerBackToItsCheckpoint) {
+  dds::Participant worker(isolated("worker"));
+  DdsWeightsSubscriber subscriber(worker, "run-1");
+  PolicyWeightsMessage got;
+  {
+    dds::Participant first(isolated("learner-1"));
+    DdsWeightsPublisher publisher(first);
+    auto w = weights("protagonist", 7);
+    w.sender_id = "learner/host/1";
+    publisher.publish(w);
+    ASSERT_TRUE(subscriber.wait_newer("protagonist", -1, 5s, got));
+    EXPECT_EQ(got.policy_version, 7u);
+  }
+  dds::Participant second(isolated("learner-2"));
+  DdsWeightsPublisher publisher(second);
+  auto w = weights("protagonist", 4);  // resumed from the checkpoint of version 4
+  w.sender_id = "learner/host/2";
+  publisher.publish(w);
+  ASSERT_TRUE(subscriber.wait_newer("protagonist", 7, 5s, got));
+  EXPECT_EQ(got.policy_version, 4u);
+  EXPECT_EQ(got.sender_id, "learner/host/2");
+  EXPECT_FALSE(subscriber.wait_newer("protagonist", 4, 300ms, got)) << "the same learner's version 4 again";
+}
+
 TEST(DdsChannels, WeightsOfAnotherRunAreDropped) {
   dds::Participant learner(isolated("learner")), worker(isolated("worker"));
   DdsWeightsPublisher publisher(learner);

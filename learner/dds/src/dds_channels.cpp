@@ -201,6 +201,7 @@ struct DdsWeightsSubscriber::Impl {
   std::mutex mutex;
   std::map<std::string, std::unique_ptr<dds::Reader<msg::PolicyWeights>>, std::less<>> readers;
   std::map<std::string, PolicyWeightsMessage, std::less<>> latest;  // newest seen per role
+  std::map<std::string, std::string, std::less<>> delivered_sender;  // learner of the weights last handed out
   msg::PolicyWeights wire;
   std::atomic<std::uint64_t> dropped{0};
 
@@ -224,9 +225,14 @@ bool DdsWeightsSubscriber::wait_newer(std::string_view role, std::int64_t after_
   std::lock_guard lock(impl_->mutex);
   auto& reader = impl_->reader(role);
   const auto deadline = dds::Clock::now() + to_clock(timeout);
+  // A learner that restarts from a checkpoint publishes an older version than the workers last saw: weights
+  // from another learner (sender) than the one delivered last count as newer, so the workers follow it.
   auto newer = [&] {
     const auto it = impl_->latest.find(role);
-    return it != impl_->latest.end() && static_cast<std::int64_t>(it->second.policy_version) > after_version;
+    if (it == impl_->latest.end()) return false;
+    const auto delivered = impl_->delivered_sender.find(role);
+    const bool new_learner = delivered != impl_->delivered_sender.end() && delivered->second != it->second.sender_id;
+    return new_learner || static_cast<std::int64_t>(it->second.policy_version) > after_version;
   };
   // Keeps the newest acceptable version of what was taken.
   auto absorb = [&] {
@@ -236,7 +242,9 @@ bool DdsWeightsSubscriber::wait_newer(std::string_view role, std::int64_t after_
       return;
     }
     auto& slot = impl_->latest[std::string(role)];
-    if (slot.parameters.empty() || impl_->wire.policy_version() >= slot.policy_version) from_wire(impl_->wire, slot);
+    if (slot.parameters.empty() || impl_->wire.sender_id() != slot.sender_id ||
+        impl_->wire.policy_version() >= slot.policy_version)
+      from_wire(impl_->wire, slot);
   };
   for (;;) {
     while (reader.take(impl_->wire, dds::Clock::duration::zero())) absorb();
@@ -249,6 +257,7 @@ bool DdsWeightsSubscriber::wait_newer(std::string_view role, std::int64_t after_
       out.role = w.role;
       out.parameters.assign(w.parameters.begin(), w.parameters.end());
       out.observation_normalizer.assign(w.observation_normalizer.begin(), w.observation_normalizer.end());
+      impl_->delivered_sender[std::string(role)] = w.sender_id;
       return true;
     }
     const auto left = deadline - dds::Clock::now();

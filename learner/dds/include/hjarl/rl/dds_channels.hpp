@@ -7,7 +7,9 @@
 //               queue is full, then fails: the batch is not sent);
 //   stats       hjarl/learner/stats: reliable, transient-local, keep-last 1 (a monitor started late sees the
 //               latest update at once).
-// Messages of another run (run_id) or schema version are dropped and counted.
+// Messages of another run (run_id) or schema version are dropped and counted. One difference from the
+// in-process weights: a learner restarted with --resume (another sender) republishes an older version, and
+// the subscriber hands it out as newer, so workers that outlived the old learner follow the new one.
 #include <atomic>
 #include <map>
 #include <memory>

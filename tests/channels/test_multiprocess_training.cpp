@@ -1,0 +1,102 @@
+// hjarl-learner, three hjarl-worker processes and hjarl-monitor on loopback: a worker killed mid-run costs its
+// share of the batch and nothing else, and a learner killed mid-run continues from its last checkpoint with
+// --resume, while the surviving workers follow it. (Pendulum, a few hundred steps per update: seconds.)
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <thread>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "../support/child_process.hpp"
+#include "../support/test_domain.hpp"
+
+namespace hjarl {
+namespace {
+
+using testing::ChildProcess;
+
+std::vector<nlohmann::json> stats_lines(const std::filesystem::path& file) {
+  std::vector<nlohmann::json> out;
+  std::ifstream in(file);
+  std::string line;
+  while (std::getline(in, line))
+    if (!line.empty()) out.push_back(nlohmann::json::parse(line));
+  return out;
+}
+
+bool wait_for_updates(const std::filesystem::path& file, std::size_t n, double seconds) {
+  for (int i = 0; i < static_cast<int>(seconds * 10); ++i) {
+    if (stats_lines(file).size() >= n) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  return false;
+}
+
+TEST(MultiProcessTraining, SurvivesAKilledWorkerAndResumesAKilledLearner) {
+  const auto dir = std::filesystem::temp_directory_path() / ("hjarl_mp_" + std::to_string(getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const std::string domain = std::to_string(testing::exclusive_test_domain());
+  constexpr int kUpdates = 14, kStepsPerUpdate = 3 * 256;
+  const std::vector<std::string> common = {
+      "--config", std::string(HJARL_SOURCE_DIR) + "/configs/train/pendulum_ppo.yaml",
+      "--set", "run.workers=3", "--set", "rollout.num_envs=3", "--set", "rollout.num_steps=256",
+      "--set", "run.total_steps=" + std::to_string(kUpdates * kStepsPerUpdate), "--set", "run.checkpoint_every=2",
+      "--set", "run.resend_after_seconds=1", "--set", "evaluation.episodes=0",
+      "--set", "run.output_dir=" + dir.string(), "--domain", domain};
+  auto with = [&](std::vector<std::string> extra) {
+    auto a = common;
+    a.insert(a.end(), extra.begin(), extra.end());
+    return a;
+  };
+  const auto stats = dir / "stats.jsonl";
+  auto learner = std::make_unique<ChildProcess>("hjarl-learner", common, (dir / "learner1.log").string());
+  std::vector<std::unique_ptr<ChildProcess>> workers;
+  for (int k = 0; k < 3; ++k)
+    workers.push_back(std::make_unique<ChildProcess>("hjarl-worker", with({"--index", std::to_string(k)}),
+                                                     (dir / ("worker" + std::to_string(k) + ".log")).string()));
+  ASSERT_TRUE(wait_for_updates(stats, 3, 60)) << "no updates from three workers";
+
+  // The monitor, started late, sees the learner's latest stats.
+  {
+    ChildProcess monitor("hjarl-monitor", {"--once", "--timeout", "20", "--domain", domain}, (dir / "monitor.log").string());
+    EXPECT_EQ(monitor.wait_exit(30), 0);
+    std::ifstream in(dir / "monitor.log");
+    std::string line, json;
+    while (std::getline(in, line))
+      if (!line.empty() && line[0] == '{') json = line;
+    ASSERT_FALSE(json.empty());
+    EXPECT_EQ(nlohmann::json::parse(json).at("run_id"), "pendulum_ppo");
+  }
+
+  workers[1]->kill_now();  // mid-run, no goodbye
+  ASSERT_TRUE(wait_for_updates(stats, 6, 60)) << "training stopped when a worker died";
+  learner->kill_now();
+  const auto before = stats_lines(stats);
+  ASSERT_GE(before.size(), 6u);
+
+  learner = std::make_unique<ChildProcess>("hjarl-learner", with({"--resume", (dir / "checkpoints").string()}),
+                                           (dir / "learner2.log").string());
+  ASSERT_EQ(learner->wait_exit(120), 0) << "the resumed learner did not finish";
+  const auto lines = stats_lines(stats);
+  ASSERT_GT(lines.size(), before.size());
+  // The resumed run starts right after a checkpoint (every 2 updates) no later than where the first one died.
+  const auto first_resumed = lines[before.size()].at("update").get<int>();
+  EXPECT_EQ((first_resumed - 1) % 2, 0) << first_resumed;
+  EXPECT_LE(first_resumed, before.back().at("update").get<int>() + 1);
+  EXPECT_GE(first_resumed, 3);
+  // ... and goes on to the end, one update after another.
+  for (std::size_t i = before.size() + 1; i < lines.size(); ++i)
+    EXPECT_EQ(lines[i].at("update").get<int>(), lines[i - 1].at("update").get<int>() + 1);
+  EXPECT_EQ(lines.back().at("update").get<int>(), kUpdates);
+  EXPECT_EQ(lines.back().at("total_steps").get<long long>(), kUpdates * kStepsPerUpdate);
+  EXPECT_TRUE(std::filesystem::exists(dir / "policy" / "manifest.json"));
+  for (auto& w : workers) w.reset();
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace hjarl
