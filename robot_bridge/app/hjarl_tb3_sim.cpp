@@ -22,7 +22,7 @@ int main(int argc, char** argv) {
   Tb3SimOptions o;
   int domain = -1;
   std::string transport = "automatic";
-  std::vector<std::string> namespaces, poses;
+  std::vector<std::string> namespaces, poses, faults;
   cli.add_option("--domain", domain, "DDS domain id (default: ROS_DOMAIN_ID, else 0)");
   cli.add_option("--transport", transport, "automatic | udp | shm");
   cli.add_option("--profiles", o.profiles_file, "Fast DDS XML profiles file");
@@ -35,6 +35,7 @@ int main(int argc, char** argv) {
   cli.add_option("--latency", o.latency, "odometry latency, s")->capture_default_str();
   cli.add_option("--seed", o.seed, "noise seed")->capture_default_str();
   cli.add_option("--duration", o.duration, "s to run (0: until SIGINT/SIGTERM)")->capture_default_str();
+  cli.add_option("--fault", faults, "NS:nan@T | NS:silence@T | NS:push:DX,DY@T (repeatable): rehearse safety stops");
   CLI11_PARSE(cli, argc, argv);
   // stdout carries the JSON lines; every log line goes to stderr.
   spdlog::set_default_logger(spdlog::stderr_color_mt("hjarl-tb3-sim"));
@@ -53,6 +54,7 @@ int main(int argc, char** argv) {
       }
       o.robots.push_back(r);
     }
+    for (const auto& f : faults) o.faults.push_back(parse_fault(f));
     Tb3SimApp app(o);
     g_app = &app;
     std::signal(SIGINT, on_signal);

@@ -62,6 +62,9 @@ int BridgeApp::run() {
   const bool manual = attacker_ == nullptr;
   GameRunner runner(options_.game, std::move(defender_), std::move(attacker_));
   std::mutex mutex;
+  // Before any DDS entity exists: a bad path must fail before a robot could be commanded.
+  std::ofstream log(options_.log_path, std::ios::app);
+  if (!log) throw std::runtime_error("--log " + options_.log_path.string() + ": cannot open for appending");
 
   dds::ParticipantOptions po;
   po.domain_id = options_.domain_id;
@@ -92,8 +95,6 @@ int BridgeApp::run() {
   dds::Reader<Twist> estop_reader(participant, options_.estop_topic, dds::TopicKind::ros2_default,
                                   [&](Twist&, const dds::SampleInfo&) { estop.store(true); });
 
-  std::ofstream log(options_.log_path, std::ios::app);
-  if (!log) throw std::runtime_error("--log " + options_.log_path.string() + ": cannot open for appending");
   spdlog::info("bridge: defender {} on {}, attacker {} on {}, domain {}, {} Hz, games to {}",
                runner.record().defender.empty() ? options_.defender : runner.record().defender,
                ros2_topic(names[kDefender], "odom"), manual ? "manual" : options_.attacker,

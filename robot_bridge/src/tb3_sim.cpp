@@ -28,6 +28,46 @@ double system_seconds() {
 }
 }  // namespace
 
+SimFault parse_fault(const std::string& text) {
+  const auto bad = [&](const std::string& why) {
+    return std::invalid_argument("--fault " + text + ": " + why + " (expected NS:nan@T, NS:silence@T or NS:push:DX,DY@T)");
+  };
+  const auto colon = text.find(':'), at = text.rfind('@');
+  if (colon == std::string::npos || at == std::string::npos || at < colon) throw bad("malformed");
+  SimFault f;
+  f.ns = text.substr(0, colon);
+  const std::string kind = text.substr(colon + 1, at - colon - 1);
+  try {
+    std::size_t used = 0;
+    f.at = std::stod(text.substr(at + 1), &used);
+    if (used != text.size() - at - 1 || !(f.at >= 0)) throw bad("T must be a time >= 0");
+  } catch (const std::invalid_argument& e) {
+    if (std::string(e.what()).rfind("--fault", 0) == 0) throw;
+    throw bad("T must be a time >= 0");
+  }
+  if (kind == "nan") {
+    f.kind = SimFault::Kind::nan;
+  } else if (kind == "silence") {
+    f.kind = SimFault::Kind::silence;
+  } else if (kind.rfind("push:", 0) == 0) {
+    f.kind = SimFault::Kind::push;
+    const auto comma = kind.find(',');
+    try {
+      if (comma == std::string::npos) throw std::invalid_argument("");
+      std::size_t u1 = 0, u2 = 0;
+      const std::string sx = kind.substr(5, comma - 5), sy = kind.substr(comma + 1);
+      f.dx = std::stod(sx, &u1);
+      f.dy = std::stod(sy, &u2);
+      if (u1 != sx.size() || u2 != sy.size() || !std::isfinite(f.dx) || !std::isfinite(f.dy)) throw std::invalid_argument("");
+    } catch (const std::exception&) {
+      throw bad("push needs DX,DY in metres");
+    }
+  } else {
+    throw bad("unknown fault \"" + kind + "\"");
+  }
+  return f;
+}
+
 void Tb3SimOptions::validate() const {
   if (robots.empty()) throw std::invalid_argument("--ns: at least one robot namespace is required");
   std::set<std::string> seen;
@@ -43,6 +83,8 @@ void Tb3SimOptions::validate() const {
   if (!(noise_xy >= 0 && noise_yaw >= 0)) throw std::invalid_argument("--noise-xy and --noise-yaw must be >= 0");
   if (!(latency >= 0 && latency <= 10)) throw std::invalid_argument("--latency must be in [0, 10] s");
   if (!(duration >= 0)) throw std::invalid_argument("--duration must be >= 0");
+  for (const auto& f : faults)
+    if (!seen.count(normalise_namespace(f.ns))) throw std::invalid_argument("--fault for namespace \"" + f.ns + "\", which no --ns names");
 }
 
 Tb3SimApp::Tb3SimApp(Tb3SimOptions options) : options_(std::move(options)) { options_.validate(); }
@@ -67,6 +109,7 @@ int Tb3SimApp::run() {
     std::unique_ptr<dds::Writer<Odometry>> odom;
     std::unique_ptr<dds::Reader<Twist>> cmd;
     std::deque<Pending> queue;
+    bool nan = false, silent = false;
   };
   std::mutex mutex;  // the command callbacks run on Fast DDS threads
   std::vector<std::unique_ptr<SimRobot>> robots;
@@ -87,6 +130,7 @@ int Tb3SimApp::run() {
         });
     robots.push_back(std::move(robot));
   }
+  std::vector<bool> fault_done(options_.faults.size(), false);
   nlohmann::json ready = {{"ready", true}, {"domain", participant.domain_id()}, {"robots", nlohmann::json::array()}};
   for (const auto& r : robots) ready["robots"].push_back(ros2_topic(r->ns, "odom"));
   std::cout << ready.dump() << std::endl;
@@ -108,10 +152,28 @@ int Tb3SimApp::run() {
     std::vector<std::pair<SimRobot*, Odometry>> due;
     {
       std::lock_guard lock(mutex);
+      for (std::size_t i = 0; i < options_.faults.size(); ++i) {
+        const SimFault& f = options_.faults[i];
+        if (fault_done[i] || now < f.at) continue;
+        fault_done[i] = true;
+        for (auto& r : robots) {
+          if (r->ns != normalise_namespace(f.ns)) continue;
+          spdlog::warn("tb3-sim: fault on {} at {:.2f} s", r->ns, now);
+          if (f.kind == SimFault::Kind::nan) r->nan = true;
+          if (f.kind == SimFault::Kind::silence) r->silent = true;
+          if (f.kind == SimFault::Kind::push) {
+            Pose2D p = r->model.pose();
+            p.x += f.dx;
+            p.y += f.dy;
+            r->model.set_pose(p);
+          }
+        }
+      }
       for (auto& r : robots) {
         r->model.step(dt);
-        if (k % steps_per_odom == 0) {
+        if (k % steps_per_odom == 0 && !r->silent) {
           Pose2D measured = r->model.pose();
+          if (r->nan) measured.x = measured.y = NAN;
           if (options_.noise_xy > 0) {
             measured.x += options_.noise_xy * normal(rng);
             measured.y += options_.noise_xy * normal(rng);

@@ -54,7 +54,10 @@ class BridgeProcesses : public ::testing::Test {
  protected:
   void SetUp() override {
     domain_ = std::to_string(hjarl::testing::exclusive_test_domain());
-    log_ = tmp(std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + ".jsonl");
+    std::string name = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    for (char& ch : name)
+      if (ch == '/') ch = '_';  // parameterised names hold slashes
+    log_ = tmp(name + ".jsonl");
     std::filesystem::remove(log_);
   }
   void TearDown() override {
@@ -235,3 +238,49 @@ TEST_F(BridgeProcesses, EstopStopsBothRobots) {
   ASSERT_EQ(g.size(), 1u);
   EXPECT_EQ(g[0]["stop_reason"], "estop");
 }
+
+// Faults of the simulated robots (hjarl-tb3-sim --fault) and a robot driving out of the arena: each ends the
+// game with the named stop reason and both robots' last received command zero.
+struct FaultCase {
+  const char* name;
+  std::vector<std::string> sim_args;  // after the poses
+  const char* defender_pose;
+  const char* attacker_pose;
+  const char* reason;
+  const char* robot;
+};
+
+class BridgeFaults : public BridgeProcesses, public ::testing::WithParamInterface<FaultCase> {};
+
+TEST_P(BridgeFaults, StopBothRobots) {
+  const FaultCase& c = GetParam();
+  sim_ = std::make_unique<ChildProcess>(
+      "hjarl-tb3-sim", [&] {
+        std::vector<std::string> a{"--domain", domain_, "--ns", "def", "--pose", c.defender_pose, "--ns", "att", "--pose",
+                                   c.attacker_pose};
+        a.insert(a.end(), c.sim_args.begin(), c.sim_args.end());
+        return a;
+      }(),
+      tmp("sim.err"));
+  ASSERT_NE(sim_->read_line(10s).find("\"ready\":true"), std::string::npos) << sim_->stderr_text();
+  start_bridge();
+  EXPECT_EQ(bridge_->wait_exit(10s), 3) << bridge_->stderr_text();
+  const auto g = games();
+  ASSERT_EQ(g.size(), 1u);
+  EXPECT_EQ(g[0]["stop_reason"], c.reason);
+  EXPECT_EQ(g[0]["stop_robot"], c.robot);
+  EXPECT_GT(g[0]["length"].get<int>(), 5);  // the game was under way
+  const auto report = stop_sim();
+  ASSERT_EQ(report.size(), 2u);
+  for (const auto& [ns, j] : report) EXPECT_EQ(j["last_command"], nlohmann::json({0.0, 0.0})) << ns;
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Sim, BridgeFaults,
+    ::testing::Values(
+        FaultCase{"nan", {"--fault", "att:nan@1.5"}, "-0.9,-0.9,0", "-0.9,0.9,0", "invalid_odometry", "attacker"},
+        FaultCase{"push", {"--fault", "def:push:0.4,0@1.5"}, "-0.9,-0.9,0", "-0.9,0.9,0", "odometry_jump", "defender"},
+        FaultCase{"silence", {"--fault", "att:silence@1.5"}, "-0.9,-0.9,0", "-0.9,0.9,0", "stale_odometry", "attacker"},
+        // Heading out of the arena's bottom edge, 0.1 m away: the attacker's turn cannot save it.
+        FaultCase{"out_of_arena", {}, "-0.9,0.9,0", "0.9,-1.0,-1.5708", "out_of_arena", "attacker"}),
+    [](const ::testing::TestParamInfo<FaultCase>& p) { return std::string(p.param.name); });

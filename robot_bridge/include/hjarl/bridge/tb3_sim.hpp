@@ -4,7 +4,7 @@
 // (frame ids "<ns>/odom" and "<ns>/base_footprint", header stamps from the system clock as ROS time, pose with
 // the yaw quaternion, twist = the applied command) and geometry_msgs/Twist on rt/<ns>/cmd_vel. Each robot is
 // a UnicycleRobot stepped at `physics_rate` Hz: it drives its last command forever, as the firmware does.
-// Optional odometry noise (Gaussian on the published x, y and yaw; the true pose is unaffected) and
+// Optional faults (SimFault), odometry noise (Gaussian on the published x, y and yaw; the true pose is unaffected) and
 // latency (each message is published `latency` s after it was measured).
 //
 // stdout: one JSON line {"ready": ...} once every endpoint exists, and at exit one line per robot with its
@@ -24,6 +24,20 @@ struct SimRobotOptions {
   Pose2D initial;  // in the robot's odometry frame
 };
 
+// A fault to rehearse the bridge's safety stops, from `at` seconds after the start:
+//   nan          the robot's odometry carries NaN positions from then on
+//   silence      the robot publishes no more odometry (the process lives on: the other robots keep reporting)
+//   push:DX,DY   the robot is moved by (DX, DY) m once, as if picked up or kicked (its odometry jumps)
+struct SimFault {
+  enum class Kind { nan, silence, push };
+  std::string ns;
+  Kind kind = Kind::nan;
+  double at = 0.0;
+  double dx = 0.0, dy = 0.0;
+};
+// "NS:KIND@T" (e.g. "tb3_1:push:0.5,0@2.0"); throws std::invalid_argument naming --fault and the text.
+SimFault parse_fault(const std::string& text);
+
 struct Tb3SimOptions {
   int domain_id = 0;
   dds::Transport transport = dds::Transport::automatic;
@@ -36,6 +50,7 @@ struct Tb3SimOptions {
   double latency = 0.0;        // s
   std::uint64_t seed = 1;
   double duration = 0.0;       // s; 0 runs until stopped
+  std::vector<SimFault> faults;
 
   void validate() const;  // throws std::invalid_argument naming the flag
 };
