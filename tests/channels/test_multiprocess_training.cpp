@@ -3,6 +3,7 @@
 // --resume, while the surviving workers follow it. (Pendulum, a few hundred steps per update: seconds.)
 #include <unistd.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <thread>
@@ -96,6 +97,30 @@ TEST(MultiProcessTraining, SurvivesAKilledWorkerAndResumesAKilledLearner) {
   EXPECT_TRUE(std::filesystem::exists(dir / "policy" / "manifest.json"));
   for (auto& w : workers) w.reset();
   std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace hjarl
+
+namespace hjarl {
+namespace {
+
+// Learner and workers on two network namespaces joined by veth, through a discovery server, UDP only: the
+// multi-machine deployment rehearsed on one machine (deploy/launch/netns_rehearsal.sh).
+TEST(MultiProcessTraining, AcrossNetworkNamespacesThroughADiscoveryServer) {
+  if (getuid() != 0) GTEST_SKIP() << "needs root for ip netns";
+  if (std::system("ip netns add hjarl-probe-ns >/dev/null 2>&1 && ip netns del hjarl-probe-ns") != 0)
+    GTEST_SKIP() << "network namespaces are not available here";
+  if (std::system("command -v fast-discovery-server >/dev/null 2>&1") != 0) GTEST_SKIP() << "no fast-discovery-server";
+  const std::string cmd = "HJARL_BIN=" + std::string(HJARL_BINARY_DIR) + "/bin " + std::string(HJARL_SOURCE_DIR) +
+                          "/deploy/launch/netns_rehearsal.sh 2>&1";
+  FILE* f = popen(cmd.c_str(), "r");
+  ASSERT_NE(f, nullptr);
+  std::string out;
+  char buf[1024];
+  while (fgets(buf, sizeof buf, f)) out += buf;
+  EXPECT_EQ(pclose(f), 0) << out;
+  EXPECT_NE(out.find("8 updates"), std::string::npos) << out;
 }
 
 }  // namespace
