@@ -1,0 +1,53 @@
+#include "eval_test_support.hpp"
+
+#include <unistd.h>
+
+#include "hjarl/common/config.hpp"
+#include "hjarl/hj/solve_config.hpp"
+
+namespace hjarl::eval::test {
+
+namespace {
+hj::ValueFunction solve_one(const std::string& yaml) {
+  auto doc = config::load_string(yaml, "test_eval");
+  const auto cfg = hj::read_solve_config(doc);
+  return hj::solve_value_function(cfg.value_functions.at(0));
+}
+}  // namespace
+
+const hj::ValueFunction& sig_1v1() {
+  static const hj::ValueFunction vf = solve_one(R"(
+value_functions:
+  - name: sig_1v1
+    system: sig_1v1
+    parameters: {attacker_speed: 1.0, defender_speed: 1.5, capture_radius: 0.1, destinations: [[0.6, 0.8, 0.1, 0.3]]}
+    grid: {lo: [-1, -1, -1, -1], hi: [1, 1, 1, 1], points: [21, 21, 21, 21]}
+    mode: reach_avoid
+    time: {horizon: 2.5}
+    solver: {spatial_scheme: eno2, time_integrator: rk2, dissipation: local, cfl: 0.75}
+)");
+  return vf;
+}
+
+const hj::ValueFunction& sig_1v0() {
+  static const hj::ValueFunction vf = solve_one(R"(
+value_functions:
+  - name: sig_1v0
+    system: sig_1v0
+    parameters: {attacker_speed: 1.0, destinations: [[0.6, 0.8, 0.1, 0.3]]}
+    grid: {lo: [-1, -1], hi: [1, 1], points: [41, 41]}
+    mode: brt
+    time: {horizon: 2.0}
+    solver: {spatial_scheme: eno2, time_integrator: rk2, dissipation: local, cfl: 0.75}
+)");
+  return vf;
+}
+
+std::filesystem::path fresh_dir(const std::string& name) {
+  const auto dir = std::filesystem::temp_directory_path() / ("hjarl_test_eval_" + std::to_string(::getpid())) / name;
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+}  // namespace hjarl::eval::test
