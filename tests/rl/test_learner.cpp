@@ -278,6 +278,9 @@ TEST(Learner, CheckpointRestoresALearnerThatContinuesBitForBit) {
   ASSERT_TRUE(a.learner.update());
   const fs::path saved = a.learner.save_checkpoint();
   EXPECT_EQ(saved.filename(), "update_00000001");
+  const auto written = fs::last_write_time(saved / "state.json");
+  EXPECT_EQ(a.learner.save_checkpoint(), saved);  // a second call for the same update keeps the folder as it is
+  EXPECT_EQ(fs::last_write_time(saved / "state.json"), written);
   for (const char* f : {"parameters.hjnn", "adam_actor.hjnn", "adam_critic.hjnn", "observation_normalizer.hjnn",
                         "reward_statistics.hjnn", "state.json"}) {
     EXPECT_TRUE(fs::exists(saved / f)) << f;

@@ -386,6 +386,8 @@ fs::path Learner::save_checkpoint() {
   fs::create_directories(root);
   const std::string name = checkpoint_name(update_);
   const fs::path final_dir = root / name;
+  // Rewriting it would remove the folder `latest` names before its replacement is in place.
+  if (last_checkpoint_update_ == update_ && fs::exists(final_dir)) return final_dir;
   const fs::path tmp_dir = root / (".tmp-" + name);
   fs::remove_all(tmp_dir);
   fs::create_directories(tmp_dir);
@@ -431,6 +433,7 @@ fs::path Learner::save_checkpoint() {
   fs::rename(tmp_dir, final_dir);
   fsync_path(root, true);
   write_file_atomically(root / "latest", as_bytes(name + "\n"));
+  last_checkpoint_update_ = update_;
 
   // Keep the newest keep_checkpoints folders.
   std::vector<fs::path> old;
@@ -492,6 +495,7 @@ void Learner::resume(const fs::path& path) {
   rejected_batches_ = state.at("rejected_batches").get<std::uint64_t>();
   surplus_steps_dropped_ = state.at("surplus_steps_dropped").get<std::uint64_t>();
   elapsed_before_ = state.at("elapsed_seconds").get<double>();
+  last_checkpoint_update_ = update_;  // resumed from it: no need to write it again
   steps_at_start_ = total_steps_;
   started_ = Clock::now();
   resumed_extras_.clear();

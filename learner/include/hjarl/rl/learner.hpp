@@ -96,7 +96,8 @@ class Learner {
   std::int64_t run(const StopPredicate& stop = {});
 
   // Writes checkpoint_dir/update_<N> (N = updates()) as described above and returns its path. The extras
-  // callback, when set, is asked for its buffers at that moment (with the version just published).
+  // callback, when set, is asked for its buffers at that moment (with the version just published). A second call
+  // for the same update (a stop right after a periodic checkpoint) returns the folder already written.
   std::filesystem::path save_checkpoint();
   void set_checkpoint_extras(std::function<CheckpointExtras(std::uint64_t version)> extras) {
     extras_ = std::move(extras);
@@ -150,6 +151,7 @@ class Learner {
   std::vector<EpisodeSummaryData> episodes_since_update_;
   LearnerStatsData last_stats_;
   std::function<CheckpointExtras(std::uint64_t)> extras_;
+  std::int64_t last_checkpoint_update_ = -1;
   CheckpointExtras resumed_extras_;
 };
 
