@@ -86,7 +86,8 @@ inline void write_png(const cv::Mat& img, const std::filesystem::path& png) {
   if (png.has_parent_path()) std::filesystem::create_directories(png.parent_path());
   bool ok = false;
   try {
-    ok = cv::imwrite(png.string(), img);
+    // Maximum zlib compression: the figures are committed, and they are flat colour fields that compress well.
+    ok = cv::imwrite(png.string(), img, {cv::IMWRITE_PNG_COMPRESSION, 9});
   } catch (const cv::Exception& e) {
     throw std::runtime_error("cannot write the figure " + png.string() + ": " + e.what());
   }
