@@ -16,6 +16,7 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
 #include "hjarl/common/config.hpp"
@@ -84,6 +85,8 @@ int main(int argc, char** argv) {
   train->add_option("--total-steps", total_steps, "Environment steps to train for (run.total_steps)");
   train->add_option("--workers", workers, "Rollout worker threads (run.workers)");
   CLI11_PARSE(app, argc, argv);
+  // Logs and the progress line on stderr; stdout carries only the summary (where things went, the figures).
+  spdlog::set_default_logger(spdlog::stderr_color_mt("hjarl"));
 
   try {
     auto doc = hjarl::config::load_file(config_path);
