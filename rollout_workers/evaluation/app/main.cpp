@@ -92,6 +92,15 @@ SigTask read_sig_task(const std::string& task_path) {
   return t;
 }
 
+void check_on_map(const std::vector<double>& pos, const sim::ReachAvoidSigConfig& env) {
+  for (const double v : pos) {
+    if (std::fabs(v) > env.map_half_width) {
+      throw UsageError("--defender: (" + std::to_string(pos[0]) + ", " + std::to_string(pos[1]) + ") is off the map [-" +
+                       std::to_string(env.map_half_width) + ", " + std::to_string(env.map_half_width) + "]^2");
+    }
+  }
+}
+
 std::unique_ptr<eval::ExportedPolicy> load_policy(const std::string& dir, const std::string& expected_task) {
   auto p = std::make_unique<eval::ExportedPolicy>(eval::ExportedPolicy::load(dir));
   if (!expected_task.empty() && !p->task().empty() && p->task() != expected_task) {
@@ -113,6 +122,7 @@ int run_capture_map(const Common& c, bool hj_defender, bool standing, const std:
   }
   const auto pos = parse_numbers(c.defender_text, "--defender", 2);
   const SigTask task = read_sig_task(c.task_path);
+  check_on_map(pos, task.env);
   if (!fs::is_directory(c.value_function_dir)) {
     throw UsageError("--value-functions " + c.value_function_dir + " is not a directory (solve with `hjarl-solver solve -c configs/sig_game.yaml`)");
   }
@@ -142,7 +152,7 @@ int run_capture_map(const Common& c, bool hj_defender, bool standing, const std:
     cfg.lattice.points = lattice_points;
     cfg.lattice.step = lattice_points > 1 ? 1.9 / (lattice_points - 1) : 0.0;
   }
-  std::fprintf(stderr, "capture-map: %s vs %s attacker, defender at (%g, %g), %d x %d starts\n",
+  std::fprintf(stderr, "capture-map: %s vs %s, defender at (%g, %g), %d x %d starts\n",
                defender->name().c_str(), attacker->name().c_str(), pos[0], pos[1], cfg.lattice.points, cfg.lattice.points);
   const auto result = eval::capture_map(*defender, *attacker, *vf_1v1, cfg,
                                         [](std::int64_t d, std::int64_t t) { progress_line("games", d, t); });
@@ -170,6 +180,7 @@ int run_critic_map(const Common& c, bool hj_critic, int lattice_points) {
   }
   const auto pos = parse_numbers(c.defender_text, "--defender", 2);
   const SigTask task = read_sig_task(c.task_path);
+  check_on_map(pos, task.env);
   if (!fs::is_directory(c.value_function_dir)) {
     throw UsageError("--value-functions " + c.value_function_dir + " is not a directory");
   }

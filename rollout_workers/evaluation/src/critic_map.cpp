@@ -82,11 +82,11 @@ void write_critic_map_png(const CriticMapResult& r, const std::filesystem::path&
                           const std::vector<hj::Rectangle>& destinations) {
   hj::PlotOptions o;
   char buf[160];
-  std::snprintf(buf, sizeof buf, "Critic of %s, defender at (%.2f, %.2f), AUC vs HJ %.3f", r.config.critic_name.c_str(),
-                r.config.defender[0], r.config.defender[1], r.auc);
+  std::snprintf(buf, sizeof buf, "Critic of %s (black: HJ V_1v1 = 0), defender (%.2f, %.2f), AUC %.3f",
+                r.config.critic_name.c_str(), r.config.defender[0], r.config.defender[1], r.auc);
   o.title = buf;
   o.axis_names = {"x_A", "y_A"};
-  o.colorbar_label = "critic (black: V_1v1 = 0)";
+  o.colorbar_label = "critic";
   o.level = 0.0;
   // Critic values need not straddle 0 symmetrically (returns of +-200): keep the colour range to the data.
   o.symmetric_colors = false;

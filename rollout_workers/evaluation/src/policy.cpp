@@ -179,8 +179,8 @@ sim::ValueFunctionResolver directory_resolver(const fs::path& dir) {
       if (!fs::exists(stem.string() + ".npy") || !fs::exists(stem.string() + ".json")) {
         shared->loaded.erase(name);
         throw std::runtime_error("value function \"" + name + "\" not found (" + stem.string() +
-                                 ".{npy,json}): solve it with `hjarl-solver solve -c configs/sig_game.yaml` "
-                                 "(or the config that defines it) or pass --value-functions DIR");
+                                 ".{npy,json}): solve it with `hjarl-solver solve -c CONFIG` (configs/sig_game.yaml for "
+                                 "sig_*, configs/quadrotor.yaml for quadrotor_level*) or pass --value-functions DIR");
       }
       slot = std::make_shared<const hj::ValueFunction>(hj::load_value_function(stem));
     }
