@@ -1,0 +1,128 @@
+// ppo_update (every epoch and minibatch, the shuffle, the optimiser steps) and GAE allocate nothing once the
+// buffer, the workspace and the optimiser exist (ppo.hpp, gae.hpp). As in test_nn, this executable interposes
+// malloc (glibc lets a program replace malloc/free and friends; the replacements forward to glibc's __libc_*
+// entry points) and counts the calls made while the calling thread counts. Only test_rl is affected.
+#include <atomic>
+#include <cstddef>
+#include <cstdlib>
+#include <cerrno>
+#include <random>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+
+extern "C" {
+void* __libc_malloc(std::size_t size);
+void* __libc_calloc(std::size_t count, std::size_t size);
+void* __libc_realloc(void* p, std::size_t size);
+void* __libc_memalign(std::size_t alignment, std::size_t size);
+void __libc_free(void* p);
+}
+
+namespace {
+// constinit thread_local: initial-exec TLS in the executable, readable from inside malloc without allocating.
+constinit thread_local bool t_counting = false;
+std::atomic<long> g_allocations{0};
+void count() {
+  if (t_counting) g_allocations.fetch_add(1, std::memory_order_relaxed);
+}
+}  // namespace
+
+extern "C" {
+void* malloc(std::size_t size) {
+  count();
+  return __libc_malloc(size);
+}
+void* calloc(std::size_t n, std::size_t size) {
+  count();
+  return __libc_calloc(n, size);
+}
+void* realloc(void* p, std::size_t size) {
+  count();
+  return __libc_realloc(p, size);
+}
+void* aligned_alloc(std::size_t alignment, std::size_t size) {
+  count();
+  return __libc_memalign(alignment, size);
+}
+void* memalign(std::size_t alignment, std::size_t size) {
+  count();
+  return __libc_memalign(alignment, size);
+}
+int posix_memalign(void** out, std::size_t alignment, std::size_t size) {
+  count();
+  void* p = __libc_memalign(alignment, size);
+  if (!p) return ENOMEM;
+  *out = p;
+  return 0;
+}
+void free(void* p) { __libc_free(p); }
+}
+
+#include "hjarl/nn/gaussian.hpp"
+#include "hjarl/nn/init.hpp"
+#include "hjarl/rl/ppo.hpp"
+
+namespace hjarl::rl {
+namespace {
+
+class AllocationCounter {
+ public:
+  AllocationCounter() : start_(g_allocations.load()) { t_counting = true; }
+  ~AllocationCounter() { t_counting = false; }
+  long count() const { return g_allocations.load() - start_; }
+
+ private:
+  long start_;
+};
+
+TEST(RlAllocation, TheHookSeesEigenAndOperatorNew) {
+  long seen = 0;
+  {
+    AllocationCounter counter;
+    std::vector<int> v(10);
+    nn::Matrix<float> m(8, 8);
+    m.setZero();
+    v[0] = static_cast<int>(m(0, 0));
+    seen = counter.count();
+  }
+  EXPECT_GE(seen, 2);
+}
+
+TEST(RlAllocation, PpoUpdateAndGaeAllocateNothing) {
+  nn::ActorCriticSpec spec;
+  spec.obs_dim = 4;
+  spec.act_dim = 2;
+  nn::ActorCritic<float> model(spec);
+  std::mt19937_64 rng(1);
+  nn::orthogonal_init(model, rng);
+  RolloutBuffer<float> buffer(4, 2, 64, 4);
+  for (nn::Index i = 0; i < buffer.size(); ++i) {
+    for (nn::Index d = 0; d < 4; ++d) buffer.obs(d, i) = static_cast<float>(nn::standard_normal(rng));
+    for (nn::Index d = 0; d < 2; ++d) buffer.actions(d, i) = static_cast<float>(nn::standard_normal(rng));
+    buffer.log_probs[i] = -2.5f;
+    buffer.rewards[i] = static_cast<float>(nn::standard_normal(rng));
+    buffer.terminated[static_cast<std::size_t>(i)] = i % 37 == 0;
+    buffer.truncated[static_cast<std::size_t>(i)] = i % 53 == 1;
+  }
+  PpoConfig config;
+  config.num_minibatches = 5;  // a ragged last minibatch too (256 = 4 x 52 + 48)
+  config.update_epochs = 3;
+  config.target_kl = 0.0;
+  PpoOptimiser<float> optimiser(model, config);
+  PpoWorkspace<float> ws(model, buffer.size(), config.minibatch_size(buffer.size()));
+  long allocations = 0;
+  PpoStats stats;
+  {
+    AllocationCounter counter;
+    buffer.compute_advantages(0.99, 0.95);
+    stats = ppo_update(model, optimiser, buffer, config, {3e-4, 3e-4}, rng, ws);
+    allocations = counter.count();
+  }
+  EXPECT_EQ(allocations, 0);
+  EXPECT_EQ(stats.minibatch_steps, 15);  // the loop really ran: 3 epochs x 5 minibatches
+}
+
+}  // namespace
+}  // namespace hjarl::rl
