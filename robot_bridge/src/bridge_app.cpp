@@ -1,6 +1,8 @@
 #include "hjarl/bridge/bridge_app.hpp"
 
+#include <array>
 #include <chrono>
+#include <condition_variable>
 #include <fstream>
 #include <iostream>
 #include <mutex>
@@ -81,6 +83,13 @@ int BridgeApp::run() {
   if (!manual)
     cmd[kAttacker] = std::make_unique<dds::Writer<Twist>>(participant, ros2_topic(names[kAttacker], "cmd_vel"),
                                                           dds::TopicKind::ros2_default);
+  // Ticks follow the odometry: a tick runs as soon as both robots have reported since the last one (but not
+  // sooner than 0.8 periods after it, so faster odometry does not speed the game's clock up), and at the
+  // latest 1.5 periods after the last tick (so staleness is still checked when odometry stops; a deadline of
+  // exactly one period loses the lock on 20 Hz odometry to jitter and then commands from 50 ms old readings).
+  // This keeps the command's latency to the processing time instead of up to a period.
+  std::condition_variable reported;
+  std::array<bool, 2> fresh{false, false};
   std::unique_ptr<dds::Reader<Odometry>> odom[2];
   for (int robot : {kDefender, kAttacker}) {
     odom[robot] = std::make_unique<dds::Reader<Odometry>>(
@@ -89,6 +98,8 @@ int BridgeApp::run() {
           const OdometryReading r = reading_from_odometry(m, frames[robot], steady_seconds());
           std::lock_guard lock(mutex);
           runner.on_reading(robot, r);
+          fresh[static_cast<std::size_t>(robot)] = true;
+          if (fresh[0] && fresh[1]) reported.notify_one();
         });
   }
   std::atomic<bool> estop{false};
@@ -102,18 +113,22 @@ int BridgeApp::run() {
 
   const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
       std::chrono::duration<double>(1.0 / options_.rate));
-  auto next = std::chrono::steady_clock::now();
+  const auto min_interval = period * 4 / 5;
+  auto last_tick = std::chrono::steady_clock::now();
   const double started = steady_seconds();
   double waiting_since = started, finished_at = 0.0;
   int games_done = 0, exit_code = kExitGamesPlayed;
   bool estop_reported = false;
   for (;;) {
-    next += period;
-    std::this_thread::sleep_until(next);
-    const double now = steady_seconds();
+    std::this_thread::sleep_until(last_tick + min_interval);
     TickOutput out;
+    double now = 0.0;
     {
-      std::lock_guard lock(mutex);
+      std::unique_lock lock(mutex);
+      reported.wait_until(lock, last_tick + period * 3 / 2, [&] { return fresh[0] && fresh[1]; });
+      last_tick = std::chrono::steady_clock::now();
+      now = steady_seconds();
+      fresh = {false, false};
       if (estop.load()) runner.trip(StopReason::estop);
       if (stop_requested_.load()) runner.trip(StopReason::shutdown);
       out = runner.tick(now);

@@ -8,7 +8,7 @@
 // robots and latches until the bridge is restarted (from ROS 2: `ros2 topic pub --once /hjarl/estop
 // geometry_msgs/msg/Twist "{}"`). There is no Bool type in the project's IDL yet.
 //
-// run() ticks at `rate` Hz (20) through GameRunner; every game goes to `log_path` as one JSON line and its
+// run() ticks at `rate` Hz (20) through GameRunner, each tick right after both robots' odometry arrived; every game goes to `log_path` as one JSON line and its
 // summary to stdout. Exit paths all send zero to every commanded robot and wait (up to 1 s) for the zero to
 // be acknowledged before the writers go away.
 #include <atomic>
