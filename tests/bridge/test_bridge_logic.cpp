@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "linear_policy.hpp"
 #include "hjarl/bridge/cli_parsing.hpp"
 #include "hjarl/bridge/commands.hpp"
 #include "hjarl/bridge/controllers.hpp"
@@ -412,32 +413,7 @@ TEST(Controllers, ExportedLinearPolicyAgainstHandComputation) {
   // A policy with no hidden layer: mu = W z + b, z the normalised observation. W reads yA - yD (weights
   // +0.5, -0.5), b = 0.1; the normaliser has mean 0.2 and variance 4 in every entry (z = (x - 0.2) / 2).
   const fs::path dir = fs::temp_directory_path() / ("hjarl_bridge_policy_" + std::to_string(getpid()));
-  fs::create_directories(dir);
-  hjarl::nn::ActorCriticSpec spec;
-  spec.obs_dim = 6;
-  spec.act_dim = 1;
-  spec.actor_hidden = {};
-  spec.critic_hidden = {4};
-  hjarl::nn::ActorCritic<float> model(spec);
-  auto theta = model.parameters();
-  theta.setZero();
-  theta[1] = 0.5f;   // W(0, 1): yA (column-major 1 x 6)
-  theta[4] = -0.5f;  // W(0, 4): yD
-  theta[6] = 0.1f;   // b
-  const auto write = [&](const fs::path& p, const hjarl::nn::Bytes& b) {
-    std::ofstream(p, std::ios::binary).write(reinterpret_cast<const char*>(b.data()), static_cast<std::streamsize>(b.size()));
-  };
-  write(dir / "policy.hjnn", hjarl::nn::save_parameters(model));
-  hjarl::rl::RunningMeanStd rms(6);
-  rms.set_state(10.0, Eigen::VectorXd::Constant(6, 0.2), Eigen::VectorXd::Constant(6, 40.0));  // var 4
-  write(dir / "observation_normalizer.hjnn", hjarl::rl::save_running_mean_std(rms));
-  nlohmann::json manifest = {{"format", "hjarl-policy"}, {"format_version", 1}, {"task", "reach_avoid_dubins"},
-                             {"algorithm", "hjarl"}, {"policy_version", 7},
-                             {"observation_names", {"xA", "yA", "thA", "xD", "yD", "thD"}},
-                             {"action_names", {"turn_D"}}, {"action_low", {-1.0}}, {"action_high", {1.0}},
-                             {"parameters", "policy.hjnn"}, {"observation_normalizer", "observation_normalizer.hjnn"},
-                             {"observation_clip", 10.0}};
-  std::ofstream(dir / "manifest.json") << manifest.dump();
+  nlohmann::json manifest = hjarl::testing::write_linear_policy(dir, 0.1f);
   PolicyDefender p(dir, 1.0);
   EXPECT_EQ(p.name(), "policy:hjarl:v7");
   // yA = 0.9, yD = -0.3: mu = 0.5 (0.9 - 0.2)/2 - 0.5 (-0.3 - 0.2)/2 + 0.1 = 0.175 + 0.125 + 0.1 = 0.4.

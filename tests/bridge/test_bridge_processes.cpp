@@ -5,6 +5,7 @@
 // the topics themselves (this test is a third DDS participant).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -15,6 +16,13 @@
 #include <nlohmann/json.hpp>
 
 #include "child_process.hpp"
+#include "linear_policy.hpp"
+#include "hjarl/bridge/commands.hpp"
+#include "hjarl/bridge/geometry.hpp"
+#include "hjarl/common/config.hpp"
+#include "hjarl/hj/solve_config.hpp"
+#include "hjarl/hj/value_function_file.hpp"
+#include "hjarl/hj/value_function_source.hpp"
 #include "hjarl/dds/endpoint.hpp"
 #include "hjarl/dds/message_types.hpp"
 #include "../support/test_domain.hpp"
@@ -77,8 +85,11 @@ class BridgeProcesses : public ::testing::Test {
     ASSERT_NE(ready.find("\"ready\":true"), std::string::npos) << ready << sim_->stderr_text();
   }
   void start_bridge(std::vector<std::string> extra = {}) {
-    std::vector<std::string> args{"--domain", domain_, "--defender-ns", "def", "--attacker-ns", "att", "--defender",
-                                  "pursuit", "--attacker", "scripted", "--log", log_, "--start-timeout", "10"};
+    std::vector<std::string> args{"--domain", domain_, "--defender-ns", "def", "--attacker-ns", "att", "--log", log_,
+                                  "--start-timeout", "10"};
+    // Rehearsal controllers unless the test names others.
+    if (std::find(extra.begin(), extra.end(), "--defender") == extra.end()) args.insert(args.end(), {"--defender", "pursuit"});
+    if (std::find(extra.begin(), extra.end(), "--attacker") == extra.end()) args.insert(args.end(), {"--attacker", "scripted"});
     args.insert(args.end(), extra.begin(), extra.end());
     bridge_ = std::make_unique<ChildProcess>("hjarl-bridge", args, tmp("bridge.err"));
   }
@@ -284,3 +295,81 @@ INSTANTIATE_TEST_SUITE_P(
         // Heading out of the arena's bottom edge, 0.1 m away: the attacker's turn cannot save it.
         FaultCase{"out_of_arena", {}, "-0.9,0.9,0", "0.9,-1.0,-1.5708", "out_of_arena", "attacker"}),
     [](const ::testing::TestParamInfo<FaultCase>& p) { return std::string(p.param.name); });
+
+// The defender driven by an exported policy and the attacker by the HJ controller on a (coarse) dubins_1v0
+// value function file (horizon 2 s, so that beyond 2 s from the destination dV/dth is informative and the
+// attacker turns bang-bang; with the full 15 s nearly the whole arena is on the saturated plateau), in an arena whose game frame is shifted by (2, 1) and turned by 0.5 rad from the
+// robots' odometry frame. Every logged command is checked against an independent computation from the logged
+// game state: the policy's hand formula (linear_policy.hpp) and the bang-bang rule on the value function's
+// dV/dth; the logged start state against the game-frame poses the robots were placed at.
+TEST_F(BridgeProcesses, PolicyDefenderAgainstTheHjAttackerInARotatedArena) {
+  const auto dir = std::filesystem::path(tmp("policy"));
+  hjarl::testing::write_linear_policy(dir, 0.3f);
+  const auto vf_dir = std::filesystem::path(tmp("vf"));
+  std::filesystem::create_directories(vf_dir);
+  auto doc = hjarl::config::load_string(R"(
+value_functions:
+  - name: dubins_1v0
+    system: dubins_1v0
+    parameters: {speed: 0.22, attacker_max_turn: 1.0, destinations: [[0.6, 0.8, 0.1, 0.3]]}
+    grid: {lo: [-1.1, -1.1, -3.141592653589793], hi: [1.1, 1.1, 3.141592653589793], points: [41, 41, 36],
+           periodic: [false, false, true]}
+    mode: brt
+    time: {horizon: 2.0}
+    solver: {spatial_scheme: eno2, time_integrator: rk2, dissipation: local, cfl: 0.75}
+)", "test_bridge");
+  const auto vf = hjarl::hj::solve_value_function(hjarl::hj::read_solve_config(doc).value_functions.at(0));
+  hjarl::hj::save_value_function(vf, vf_dir);
+  hjarl::hj::LocalValueFunction local(vf);
+
+  // Game frame: attacker at (-0.3, -0.4) heading north-east, defender far off at (-0.9, 0.9).
+  const hjarl::bridge::ArenaFrame arena{2.0, 1.0, 0.5};
+  const hjarl::bridge::Pose2D attacker{-0.3, -0.4, 0.8}, defender{-0.9, 0.9, -1.0};
+  const auto odom_pose = [&](const hjarl::bridge::Pose2D& g) {
+    const auto p = arena.to_odom(g);
+    return std::to_string(p.x) + "," + std::to_string(p.y) + "," + std::to_string(p.yaw);
+  };
+  start_sim(odom_pose(defender), odom_pose(attacker));
+  start_bridge({"--defender", dir.string(), "--attacker", "hj", "--value-function", (vf_dir / "dubins_1v0").string(),
+                "--arena", "2.0,1.0,0.5"});
+  ASSERT_EQ(bridge_->wait_exit(20s), 0) << bridge_->stderr_text();
+  const auto g = games();
+  ASSERT_EQ(g.size(), 1u);
+  EXPECT_EQ(g[0]["defender"], "policy:hjarl:v7");
+  EXPECT_EQ(g[0]["attacker"], "hj_attacker");
+  EXPECT_EQ(g[0]["stop_reason"], "game_over");
+  const auto& s0 = g[0]["initial_state"];
+  EXPECT_NEAR(s0[0].get<double>(), attacker.x, 0.03);
+  EXPECT_NEAR(s0[1].get<double>(), attacker.y, 0.03);
+  EXPECT_NEAR(s0[3].get<double>(), defender.x, 0.03);
+  EXPECT_NEAR(s0[4].get<double>(), defender.y, 0.03);
+  EXPECT_NEAR(s0[5].get<double>(), defender.yaw, 0.05);
+
+  const auto& states = g[0]["states"];
+  const auto& commands = g[0]["commands"];
+  ASSERT_GT(states.size(), 10u);
+  int bang_bang = 0;
+  hjarl::hj::ValueQueryResult r;
+  for (std::size_t k = 0; k + 1 < states.size(); ++k) {
+    const auto& s = states[k];
+    const double want_d = hjarl::bridge::quantise(
+        std::clamp(hjarl::testing::linear_policy_action(s[1].get<double>(), s[4].get<double>(), 0.3), -1.0, 1.0), 1.0);
+    EXPECT_NEAR(commands[k][1].get<double>(), want_d, 1e-6) << k;
+    EXPECT_DOUBLE_EQ(commands[k][0].get<double>(), 0.22);
+    const std::array<double, 3> x3{s[0].get<double>(), s[1].get<double>(), s[2].get<double>()};
+    local.query(x3, {}, r);
+    const double dv_dth = r.gradients[2];
+    if (std::fabs(dv_dth) >= 1e-3) {  // outside the saturated plateau: bang-bang
+      EXPECT_DOUBLE_EQ(commands[k][3].get<double>(), dv_dth > 0 ? -1.0 : 1.0) << k;
+      ++bang_bang;
+    }
+    EXPECT_LE(std::fabs(commands[k][3].get<double>()), 1.0);
+  }
+  EXPECT_GT(bang_bang, 10);
+  std::cerr << "game: " << g[0]["outcome"] << " after " << g[0]["duration"] << " s, " << bang_bang << " of "
+            << states.size() - 1 << " attacker commands bang-bang\n";
+  const auto report = stop_sim();
+  for (const auto& [ns, j] : report) EXPECT_EQ(j["last_command"], nlohmann::json({0.0, 0.0})) << ns;
+  std::filesystem::remove_all(dir);
+  std::filesystem::remove_all(vf_dir);
+}
