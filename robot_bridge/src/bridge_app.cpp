@@ -119,68 +119,91 @@ int BridgeApp::run() {
   double waiting_since = started, finished_at = 0.0;
   int games_done = 0, exit_code = kExitGamesPlayed;
   bool estop_reported = false;
-  for (;;) {
-    std::this_thread::sleep_until(last_tick + min_interval);
-    TickOutput out;
-    double now = 0.0;
-    {
-      std::unique_lock lock(mutex);
-      reported.wait_until(lock, last_tick + period * 3 / 2, [&] { return fresh[0] && fresh[1]; });
-      last_tick = std::chrono::steady_clock::now();
-      now = steady_seconds();
-      fresh = {false, false};
-      if (estop.load()) runner.trip(StopReason::estop);
-      if (stop_requested_.load()) runner.trip(StopReason::shutdown);
-      out = runner.tick(now);
-    }
-    cmd[kDefender]->write(twist_of(out.defender));
-    if (cmd[kAttacker]) cmd[kAttacker]->write(twist_of(out.attacker));
+  std::string waiting_reported;
+  try {
+    for (;;) {
+      std::this_thread::sleep_until(last_tick + min_interval);
+      TickOutput out;
+      double now = 0.0;
+      {
+        std::unique_lock lock(mutex);
+        reported.wait_until(lock, last_tick + period * 3 / 2, [&] { return fresh[0] && fresh[1]; });
+        last_tick = std::chrono::steady_clock::now();
+        now = steady_seconds();
+        fresh = {false, false};
+        if (estop.load()) runner.trip(StopReason::estop);
+        if (stop_requested_.load()) runner.trip(StopReason::shutdown);
+        out = runner.tick(now);
+      }
+      cmd[kDefender]->write(twist_of(out.defender));
+      if (cmd[kAttacker]) cmd[kAttacker]->write(twist_of(out.attacker));
 
-    if (estop.load() && !estop_reported) {
-      spdlog::warn("bridge: e-stop on {}: both robots stopped, latched until restart", options_.estop_topic);
-      estop_reported = true;
-    }
-    if (out.game_ended) {
-      const GameRecord& rec = runner.record();
-      log << rec.to_json().dump() << '\n' << std::flush;
-      double age_sum = 0, age_max = 0;
-      for (const auto& s : rec.steps)
-        for (double a : s.odometry_age) age_sum += a, age_max = std::max(age_max, a);
-      const double age_mean = rec.steps.empty() ? 0.0 : age_sum / (2.0 * static_cast<double>(rec.steps.size()));
-      nlohmann::json summary = {{"game", rec.game},           {"outcome", rec.outcome},
-                                {"stop_reason", std::string(stop_reason_name(rec.stop_reason))},
-                                {"stop_robot", std::string(robot_name(rec.stop_robot))},
-                                {"steps", rec.steps.size()},  {"duration", rec.duration},
-                                {"initial_state", rec.initial_state}, {"final_state", rec.steps.back().state},
-                                {"odometry_age_mean", age_mean}, {"odometry_age_max", age_max}};
-      std::cout << summary.dump() << std::endl;
-      if (rec.stop_reason != StopReason::game_over) {
-        spdlog::warn("bridge: game {} aborted: {} ({}); robots stopped", rec.game, stop_reason_name(rec.stop_reason),
-                     robot_name(rec.stop_robot));
-        exit_code = kExitSafetyStop;
-      } else {
-        spdlog::info("bridge: game {} over: {} after {:.2f} s", rec.game, rec.outcome, rec.duration);
+      if (estop.load() && !estop_reported) {
+        spdlog::warn("bridge: e-stop on {}: both robots stopped, latched until restart", options_.estop_topic);
+        estop_reported = true;
       }
-      ++games_done;
-      finished_at = now;
-    }
-    if (runner.phase() == Phase::finished) {
-      const bool aborted = runner.record().stop_reason != StopReason::game_over;
-      if (stop_requested_.load() || estop.load() || aborted || games_done >= options_.games) {
-        if (games_done < options_.games && exit_code == kExitGamesPlayed) exit_code = kExitSafetyStop;
-        break;
+      if (out.game_ended) {
+        const GameRecord& rec = runner.record();
+        log << rec.to_json().dump() << '\n' << std::flush;
+        double age_sum = 0, age_max = 0;
+        for (const auto& s : rec.steps)
+          for (double a : s.odometry_age) age_sum += a, age_max = std::max(age_max, a);
+        const double age_mean = rec.steps.empty() ? 0.0 : age_sum / (2.0 * static_cast<double>(rec.steps.size()));
+        nlohmann::json summary = {{"game", rec.game},           {"outcome", rec.outcome},
+                                  {"stop_reason", std::string(stop_reason_name(rec.stop_reason))},
+                                  {"stop_robot", std::string(robot_name(rec.stop_robot))},
+                                  {"steps", rec.steps.size()},  {"duration", rec.duration},
+                                  {"initial_state", rec.initial_state}, {"final_state", rec.steps.back().state},
+                                  {"odometry_age_mean", age_mean}, {"odometry_age_max", age_max}};
+        std::cout << summary.dump() << std::endl;
+        if (rec.stop_reason != StopReason::game_over) {
+          spdlog::warn("bridge: game {} aborted: {} ({}); robots stopped", rec.game, stop_reason_name(rec.stop_reason),
+                       robot_name(rec.stop_robot));
+          exit_code = kExitSafetyStop;
+        } else {
+          spdlog::info("bridge: game {} over: {} after {:.2f} s", rec.game, rec.outcome, rec.duration);
+        }
+        ++games_done;
+        finished_at = now;
       }
-      if (now - finished_at >= options_.pause_between_games) {
-        runner.next_game();
-        waiting_since = now;
+      if (runner.phase() == Phase::finished) {
+        const bool aborted = runner.record().stop_reason != StopReason::game_over;
+        if (stop_requested_.load() || estop.load() || aborted || games_done >= options_.games) {
+          if (games_done < options_.games && exit_code == kExitGamesPlayed) exit_code = kExitSafetyStop;
+          break;
+        }
+        if (now - finished_at >= options_.pause_between_games) {
+          runner.next_game();
+          waiting_since = now;
+        }
+      } else if (runner.phase() == Phase::waiting) {
+        std::string why;
+        {
+          std::lock_guard lock(mutex);
+          why = runner.waiting_for();
+        }
+        if (why != waiting_reported) {
+          if (!why.empty()) spdlog::warn("bridge: game {} cannot start: {}; waiting", runner.record().game, why);
+          waiting_reported = why;
+        }
+        if (now - waiting_since > options_.start_timeout) {
+          if (!why.empty())
+            spdlog::error("bridge: no valid start state within {} s: {}", options_.start_timeout, why);
+          else
+            spdlog::error("bridge: no fresh odometry from both robots within {} s (defender {}: {} writer(s), attacker {}: "
+                          "{} writer(s) matched)", options_.start_timeout, ros2_topic(names[kDefender], "odom"),
+                          odom[kDefender]->matched(), ros2_topic(names[kAttacker], "odom"), odom[kAttacker]->matched());
+          exit_code = kExitNoOdometry;
+          break;
+        }
       }
-    } else if (runner.phase() == Phase::waiting && now - waiting_since > options_.start_timeout) {
-      spdlog::error("bridge: no fresh odometry from both robots within {} s (defender {}: {} writer(s), attacker {}: {} "
-                    "writer(s) matched)", options_.start_timeout, ros2_topic(names[kDefender], "odom"),
-                    odom[kDefender]->matched(), ros2_topic(names[kAttacker], "odom"), odom[kAttacker]->matched());
-      exit_code = kExitNoOdometry;
-      break;
     }
+  } catch (const std::exception& e) {
+    // Whatever failed (a controller, the log), the robots must not drive on: zero first, then report.
+    spdlog::error("bridge: {}; stopping the robots", e.what());
+    for (auto& w : cmd)
+      if (w) send_zero_and_wait(*w);
+    throw;
   }
   // Zero for every commanded robot, acknowledged, before the writers disappear.
   for (auto& w : cmd)

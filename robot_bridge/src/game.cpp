@@ -14,6 +14,16 @@ sim::Outcome referee(const sim::ReachAvoidDubinsConfig& game, const GameState& s
   return sim::Outcome::running;
 }
 
+std::string start_problem(const sim::ReachAvoidDubinsConfig& game, const GameState& s) {
+  const double h = game.arena_half_width;
+  for (int i : {0, 1, 3, 4})
+    if (std::fabs(s[static_cast<std::size_t>(i)]) > h)
+      return std::string(i < 3 ? "the attacker" : "the defender") + " is outside the arena";
+  if (sim::in_destination(game.destinations, s[0], s[1])) return "the attacker is in the destination";
+  if (std::hypot(s[0] - s[3], s[1] - s[4]) <= game.capture_radius) return "the robots are within capture range";
+  return "";
+}
+
 nlohmann::json GameRecord::to_json() const {
   nlohmann::json times = nlohmann::json::array(), states = nlohmann::json::array(),
                  commands = nlohmann::json::array(), ages = nlohmann::json::array();
@@ -93,8 +103,14 @@ TickOutput GameRunner::tick(double now) {
       return r && now - r->receive_time <= config_.safety.stale_after;
     };
     if (!fresh(kDefender) || !fresh(kAttacker)) {
+      waiting_for_.clear();
       out.phase = phase_;
       return out;  // zero commands
+    }
+    waiting_for_ = start_problem(config_.game, current_state());
+    if (!waiting_for_.empty()) {
+      out.phase = phase_;
+      return out;
     }
     phase_ = Phase::playing;
     start_ = now;

@@ -324,6 +324,39 @@ TEST(GameRunner, WaitsForBothRobotsThenPlaysUntilCapture) {
   EXPECT_EQ(j["commands"][0][1], 1.0);
 }
 
+TEST(GameRunner, StartsOnlyFromAValidStartStateAndPlaysAgainAfterNextGame) {
+  const hjarl::sim::ReachAvoidDubinsConfig game;
+  EXPECT_EQ(start_problem(game, {-0.5, 0, 0, 0.5, 0, 0}), "");
+  EXPECT_EQ(start_problem(game, {0.7, 0.2, 0, -0.5, 0, 0}), "the attacker is in the destination");
+  EXPECT_EQ(start_problem(game, {0.0, 0.0, 0, 0.2, 0.2, 0}), "the robots are within capture range");
+  EXPECT_EQ(start_problem(game, {0.0, 0.0, 0, 1.2, 0.0, 0}), "the defender is outside the arena");
+  EXPECT_EQ(start_problem(game, {0.0, -1.2, 0, 0.5, 0.0, 0}), "the attacker is outside the arena");
+
+  GameRunner g(test_config(), std::make_unique<ConstantTurn>(0.0), std::make_unique<ConstantTurn>(0.0));
+  // Within capture range: no game starts, zero commands.
+  TickOutput o = step(g, 0.0, {-0.1, 0, 0}, {0.1, 0, kPi});
+  EXPECT_EQ(o.phase, Phase::waiting);
+  EXPECT_EQ(g.waiting_for(), "the robots are within capture range");
+  EXPECT_TRUE(o.defender.is_zero());
+  // Facing each other 0.32 m apart: the game starts and ends in capture one tick later.
+  o = step(g, 0.05, {-0.16, 0, 0}, {0.16, 0, kPi});
+  EXPECT_EQ(o.phase, Phase::playing);
+  o = step(g, 0.10, {-0.145, 0, 0}, {0.145, 0, kPi});
+  EXPECT_TRUE(o.game_ended);
+  EXPECT_EQ(g.record().game, 1);
+  EXPECT_EQ(g.record().outcome, "captured");
+  // The next game waits until the robots have been moved apart, then starts afresh.
+  g.next_game();
+  EXPECT_EQ(g.record().game, 2);
+  EXPECT_TRUE(g.record().steps.empty());
+  o = step(g, 5.0, {-0.145, 0, 0}, {0.145, 0, kPi});
+  EXPECT_EQ(o.phase, Phase::waiting);
+  o = step(g, 9.0, {-0.8, 0, 0}, {0.8, 0.5, kPi});
+  EXPECT_EQ(o.phase, Phase::playing);
+  EXPECT_NEAR(g.record().initial_state[0], 0.8, 1e-15);
+  EXPECT_FALSE(g.supervisor().stopped());  // the supervisor was reset: the earlier game_over is gone
+}
+
 TEST(GameRunner, TimeLimitAfterFifteenSeconds) {
   GameRunner g(test_config(), std::make_unique<ConstantTurn>(0.0), std::make_unique<ConstantTurn>(0.0));
   TickOutput o;

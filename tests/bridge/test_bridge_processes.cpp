@@ -250,6 +250,35 @@ TEST_F(BridgeProcesses, EstopStopsBothRobots) {
   EXPECT_EQ(g[0]["stop_reason"], "estop");
 }
 
+// The simulator's odometry noise and latency, measured from outside: a robot standing still publishes
+// positions scattered with the configured standard deviation, and stamps (measurement time, system clock)
+// that arrive `latency` late.
+TEST_F(BridgeProcesses, SimulatorNoiseAndLatency) {
+  sim_ = std::make_unique<ChildProcess>("hjarl-tb3-sim",
+                                        std::vector<std::string>{"--domain", domain_, "--ns", "", "--pose", "0.5,-0.5,1.0",
+                                                                 "--noise-xy", "0.01", "--latency", "0.2", "--seed", "3"},
+                                        tmp("sim.err"));
+  ASSERT_NE(sim_->read_line(10s).find("\"ready\":true"), std::string::npos) << sim_->stderr_text();
+  hjarl::dds::Reader<Odometry> r(participant(), "rt/odom", hjarl::dds::TopicKind::ros2_default);  // empty namespace
+  std::vector<double> xs, delays;
+  Odometry m;
+  while (xs.size() < 40 && r.take(m, 3s)) {
+    const double now = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+    xs.push_back(m.pose().pose().position().x());
+    delays.push_back(now - (m.header().stamp().sec() + 1e-9 * m.header().stamp().nanosec()));
+    EXPECT_EQ(m.header().frame_id(), "odom");
+    EXPECT_EQ(m.child_frame_id(), "base_footprint");
+  }
+  ASSERT_EQ(xs.size(), 40u);
+  double mean = 0, var = 0;
+  for (double x : xs) mean += x / 40.0;
+  for (double x : xs) var += (x - mean) * (x - mean) / 39.0;
+  EXPECT_NEAR(mean, 0.5, 0.006);            // 4 standard errors of 0.01 / sqrt(40)
+  EXPECT_NEAR(std::sqrt(var), 0.01, 0.004);  // the sample std of 40 normals is within ~25% of sigma
+  std::sort(delays.begin(), delays.end());
+  EXPECT_NEAR(delays[20], 0.2, 0.03) << "median delay";
+}
+
 // Faults of the simulated robots (hjarl-tb3-sim --fault) and a robot driving out of the arena: each ends the
 // game with the named stop reason and both robots' last received command zero.
 struct FaultCase {

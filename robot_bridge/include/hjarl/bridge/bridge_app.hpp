@@ -35,7 +35,9 @@ struct BridgeOptions {
   std::string estop_topic = "rt/hjarl/estop";
   std::filesystem::path log_path = "bridge_games.jsonl";
   int games = 1;
-  double pause_between_games = 5.0;  // s of zero commands before the next game may start
+  // s of zero commands before the next game may start; it starts as soon as the robots then stand in a valid
+  // start state (start_problem()), so reposition them (teleop) within the pause.
+  double pause_between_games = 10.0;
   double start_timeout = 30.0;       // s to wait for both robots' odometry before giving up
   double rate = 20.0;                // Hz
 };
@@ -43,7 +45,7 @@ struct BridgeOptions {
 // Exit codes of run().
 inline constexpr int kExitGamesPlayed = 0;    // every game ended by the game's rules
 inline constexpr int kExitSafetyStop = 3;     // a game was aborted (stale/invalid/jumping odometry, arena, e-stop, signal)
-inline constexpr int kExitNoOdometry = 4;     // the robots' odometry never arrived within start_timeout
+inline constexpr int kExitNoOdometry = 4;     // no fresh odometry or no valid start state within start_timeout
 
 class BridgeApp {
  public:

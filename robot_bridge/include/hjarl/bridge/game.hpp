@@ -3,8 +3,10 @@
 // commands out, safety decided by the SafetySupervisor, one GameRecord per game.
 //
 // Phases:
-//   waiting   until both robots have a fresh valid reading (younger than stale_after); zero commands are
-//             sent meanwhile (a robot may still be driving a previous process's command)
+//   waiting   until both robots have a fresh valid reading (younger than stale_after) that makes a valid
+//             start state (start_problem() is empty: both inside the arena, the attacker outside the
+//             destination, the robots more than the capture radius apart); zero commands are sent meanwhile
+//             (a robot may still be driving a previous process's command)
 //   playing   every tick: supervisor check (staleness), referee (arrival first, then capture, then the time
 //             limit, as the environment), the controllers' turns clamped and quantised; any stop reason ends
 //             the game with zero commands
@@ -38,6 +40,10 @@ struct GameConfig {
 // Outcome of a state by the game's rules: arrival (attacker in a destination) first, then capture
 // (|pA - pD| <= capture radius), then the time limit (elapsed >= max_steps x dt); running otherwise.
 sim::Outcome referee(const sim::ReachAvoidDubinsConfig& game, const GameState& s, double elapsed);
+
+// Why `s` cannot start a game ("" when it can): a robot outside the arena, the attacker already in a
+// destination, or the robots within capture range.
+std::string start_problem(const sim::ReachAvoidDubinsConfig& game, const GameState& s);
 
 struct GameStep {
   double t = 0.0;                   // s since the game's start
@@ -78,6 +84,8 @@ class GameRunner {
   TickOutput tick(double now);
 
   Phase phase() const { return phase_; }
+  // While waiting with both robots reporting: why their state cannot start a game ("" otherwise).
+  const std::string& waiting_for() const { return waiting_for_; }
   const GameRecord& record() const { return record_; }
   const SafetySupervisor& supervisor() const { return supervisor_; }
   // Starts another game (new record, supervisor reset at the next start) with the same controllers.
@@ -94,6 +102,7 @@ class GameRunner {
   std::array<std::optional<OdometryReading>, 2> latest_{};
   StopReason pending_trip_ = StopReason::none;
   double start_ = 0.0;
+  std::string waiting_for_;
   GameRecord record_;
 };
 
