@@ -44,6 +44,12 @@ int main(int argc, char** argv) {
   cli.add_option("--arena", arena, "x,y,rotation: the arena centre and game x axis in both robots' odometry frames")->capture_default_str();
   cli.add_option("--defender-frame", defender_frame, "x,y,rotation for the defender's odometry frame only");
   cli.add_option("--attacker-frame", attacker_frame, "x,y,rotation for the attacker's odometry frame only");
+  std::string defender_start, attacker_start;
+  auto* ds = cli.add_option("--defender-start", defender_start,
+                            "x,y,heading in the game frame where the defender's odometry was zeroed (booted)");
+  auto* as = cli.add_option("--attacker-start", attacker_start, "the same for the attacker");
+  cli.get_option("--defender-frame")->excludes(ds);
+  cli.get_option("--attacker-frame")->excludes(as);
   cli.add_option("--destination", destination, "xmin,xmax,ymin,ymax of the destination (game frame)");
   cli.add_option("--capture-radius", capture, "m")->capture_default_str();
   cli.add_option("--time-limit", time_limit, "s per game")->capture_default_str();
@@ -64,14 +70,24 @@ int main(int argc, char** argv) {
     o.defender_frame = o.attacker_frame = frame_from("--arena", arena);
     if (!defender_frame.empty()) o.defender_frame = frame_from("--defender-frame", defender_frame);
     if (!attacker_frame.empty()) o.attacker_frame = frame_from("--attacker-frame", attacker_frame);
+    if (!defender_start.empty()) {
+      const auto v = parse_numbers("--defender-start", defender_start, 3);
+      o.defender_frame = frame_from_start_pose({v[0], v[1], v[2]});
+    }
+    if (!attacker_start.empty()) {
+      const auto v = parse_numbers("--attacker-start", attacker_start, 3);
+      o.attacker_frame = frame_from_start_pose({v[0], v[1], v[2]});
+    }
+    const auto check = [](const char* flag, double value, double limit) {
+      if (!(value > 0 && value <= limit))
+        throw std::invalid_argument(std::string(flag) + " " + CLI::detail::to_string(value) + ": must be in (0, " +
+                                    CLI::detail::to_string(limit) + "] (the TurtleBot3 Burger's limit)");
+    };
+    check("--speed", speed, kBurgerMaxLinear);
+    check("--turn-rate", turn_rate, kBurgerMaxAngular);
+    if (attacker_turn_rate != -1.0) check("--attacker-turn-rate", attacker_turn_rate, kBurgerMaxAngular);
     o.game.defender_limits = {speed, turn_rate};
     o.game.attacker_limits = {speed, attacker_turn_rate > 0 ? attacker_turn_rate : turn_rate};
-    try {
-      o.game.defender_limits.validate();
-      o.game.attacker_limits.validate();
-    } catch (const std::invalid_argument& e) {
-      throw std::invalid_argument(std::string("--speed/--turn-rate/--attacker-turn-rate: ") + e.what());
-    }
     o.game.game.speed = speed;
     if (!(capture > 0)) throw std::invalid_argument("--capture-radius must be > 0");
     o.game.game.capture_radius = capture;

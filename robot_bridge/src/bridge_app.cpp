@@ -43,12 +43,20 @@ BridgeApp::BridgeApp(BridgeOptions options) : options_(std::move(options)) {
   if (options_.defender == "pursuit") {
     defender_ = std::make_unique<PursuitDefender>(g.defender_limits.max_angular);
   } else {
-    defender_ = std::make_unique<PolicyDefender>(options_.defender, g.defender_limits.max_angular);
+    try {
+      defender_ = std::make_unique<PolicyDefender>(options_.defender, g.defender_limits.max_angular);
+    } catch (const std::exception& e) {
+      throw std::runtime_error("--defender " + options_.defender + ": " + e.what());
+    }
   }
   if (options_.attacker == "hj") {
     if (options_.value_function.empty())
       throw std::invalid_argument("--attacker hj needs --value-function FILE (dubins_1v0, configs/dubins_game.yaml)");
-    attacker_ = make_hj_attacker(options_.value_function, g.game);
+    try {
+      attacker_ = make_hj_attacker(options_.value_function, g.game);
+    } catch (const std::exception& e) {
+      throw std::runtime_error("--value-function " + options_.value_function.string() + ": " + e.what());
+    }
   } else if (options_.attacker == "scripted") {
     attacker_ = make_scripted_attacker(g.game);
   } else if (options_.attacker != "manual") {

@@ -110,6 +110,11 @@ int Tb3SimApp::run() {
     std::unique_ptr<dds::Reader<Twist>> cmd;
     std::deque<Pending> queue;
     bool nan = false, silent = false;
+    // Round trip seen by the robot: from publishing an odometry sample to the next command's arrival.
+    double last_publish = -1.0;  // steady seconds
+    bool answered = true;
+    double round_trip_sum = 0.0, round_trip_max = 0.0;
+    std::uint64_t round_trips = 0;
   };
   std::mutex mutex;  // the command callbacks run on Fast DDS threads
   std::vector<std::unique_ptr<SimRobot>> robots;
@@ -123,7 +128,15 @@ int Tb3SimApp::run() {
     SimRobot* self = robot.get();
     robot->cmd = std::make_unique<dds::Reader<Twist>>(
         participant, ros2_topic(r.ns, "cmd_vel"), dds::TopicKind::ros2_default, [self, &mutex](Twist& t, const dds::SampleInfo&) {
+          const double now = std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
           std::lock_guard lock(mutex);
+          if (!self->answered && self->last_publish >= 0) {
+            const double rt = now - self->last_publish;
+            self->round_trip_sum += rt;
+            self->round_trip_max = std::max(self->round_trip_max, rt);
+            ++self->round_trips;
+            self->answered = true;
+          }
           self->last_received = command_of(t);
           self->model.command(self->last_received);
           ++self->commands;
@@ -189,7 +202,12 @@ int Tb3SimApp::run() {
         }
       }
     }
-    for (auto& [r, m] : due) r->odom->write(m);
+    for (auto& [r, m] : due) {
+      r->odom->write(m);
+      std::lock_guard lock(mutex);
+      r->last_publish = std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+      r->answered = false;
+    }
   }
   for (auto& r : robots) r->cmd.reset();  // no callback may run into a robot being destroyed (outside the lock:
                                           // deleting a reader waits for a callback that may wait for it)
@@ -198,7 +216,10 @@ int Tb3SimApp::run() {
                         {"pose", {r->model.pose().x, r->model.pose().y, r->model.pose().yaw}},
                         {"last_command", {r->last_received.linear, r->last_received.angular}},
                         {"applied", {r->model.applied().linear, r->model.applied().angular}},
-                        {"commands_received", r->commands}};
+                        {"commands_received", r->commands},
+                        {"odom_to_command_mean_ms", r->round_trips ? 1e3 * r->round_trip_sum / static_cast<double>(r->round_trips) : 0.0},
+                        {"odom_to_command_max_ms", 1e3 * r->round_trip_max},
+                        {"odom_to_command_samples", r->round_trips}};
     std::cout << j.dump() << std::endl;
   }
   return 0;

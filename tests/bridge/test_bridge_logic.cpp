@@ -58,6 +58,23 @@ TEST(GameFrame, RotationAndOriginAgainstHandComputation) {
   EXPECT_NEAR(back.yaw, p.yaw, 1e-12);
 }
 
+TEST(GameFrame, FrameOfARobotZeroedAtAKnownPose) {
+  // Switched on at game (0.5, -0.8) facing +y (pi/2): its odometry origin is there, its odometry x axis
+  // points along game +y, so odometry (1, 0) is game (0.5, 0.2) and odometry (0, 1) is game (-0.5, -0.8).
+  const ArenaFrame f = frame_from_start_pose({0.5, -0.8, kPi / 2});
+  Pose2D g = f.to_game({0, 0, 0});
+  EXPECT_NEAR(g.x, 0.5, 1e-12);
+  EXPECT_NEAR(g.y, -0.8, 1e-12);
+  EXPECT_NEAR(g.yaw, kPi / 2, 1e-12);
+  g = f.to_game({1, 0, 0.3});
+  EXPECT_NEAR(g.x, 0.5, 1e-12);
+  EXPECT_NEAR(g.y, 0.2, 1e-12);
+  EXPECT_NEAR(g.yaw, kPi / 2 + 0.3, 1e-12);
+  g = f.to_game({0, 1, 0});
+  EXPECT_NEAR(g.x, -0.5, 1e-12);
+  EXPECT_NEAR(g.y, -0.8, 1e-12);
+}
+
 TEST(GameFrame, QuaternionYaw) {
   EXPECT_NEAR(yaw_of({0, 0, std::sin(kPi / 8), std::cos(kPi / 8)}), kPi / 4, 1e-12);
   EXPECT_NEAR(yaw_of({0, 0, 1, 0}), kPi, 1e-12);  // half a turn

@@ -250,6 +250,22 @@ TEST_F(BridgeProcesses, EstopStopsBothRobots) {
   EXPECT_EQ(g[0]["stop_reason"], "estop");
 }
 
+// Manual attacker: the bridge only observes it and never publishes on its cmd_vel (here nobody drives it, so
+// it stands still and the defender captures it).
+TEST_F(BridgeProcesses, ManualAttackerIsObservedOnly) {
+  start_sim("0.2,0.0,3.14159", "-0.4,0.0,0.0");
+  start_bridge({"--attacker", "manual"});
+  ASSERT_EQ(bridge_->wait_exit(15s), 0) << bridge_->stderr_text();
+  const auto g = games();
+  ASSERT_EQ(g.size(), 1u);
+  EXPECT_EQ(g[0]["attacker"], "manual");
+  EXPECT_EQ(g[0]["outcome"], "captured");
+  const auto report = stop_sim();
+  EXPECT_EQ(report.at("att")["commands_received"], 0);
+  EXPECT_EQ(report.at("def")["last_command"], nlohmann::json({0.0, 0.0}));
+  EXPECT_GT(report.at("def")["commands_received"].get<int>(), 5);
+}
+
 // The simulator's odometry noise and latency, measured from outside: a robot standing still publishes
 // positions scattered with the configured standard deviation, and stamps (measurement time, system clock)
 // that arrive `latency` late.

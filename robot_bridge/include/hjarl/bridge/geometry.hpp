@@ -53,4 +53,12 @@ struct ArenaFrame {
   }
 };
 
+// The frame of a robot whose odometry was zeroed (switched on) at game-frame pose `start`: a TurtleBot3's
+// odometry starts at (0, 0, 0) where it boots, so placing it at a known spot of the arena fixes its frame.
+// to_game((0, 0, 0)) = start: rotation = -start.yaw, origin = -R(-start.yaw) (start.x, start.y).
+inline ArenaFrame frame_from_start_pose(const Pose2D& start) {
+  const double c = std::cos(start.yaw), s = std::sin(start.yaw);
+  return {-(c * start.x + s * start.y), -(-s * start.x + c * start.y), wrap_angle(-start.yaw)};
+}
+
 }  // namespace hjarl::bridge

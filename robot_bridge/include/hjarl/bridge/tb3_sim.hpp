@@ -8,7 +8,9 @@
 // latency (each message is published `latency` s after it was measured).
 //
 // stdout: one JSON line {"ready": ...} once every endpoint exists, and at exit one line per robot with its
-// final true pose and the last command it received ("last_command"), so a test can read what the robot saw.
+// final true pose and the last command it received ("last_command"), so a test can read what the robot saw,
+// and the latency from publishing odometry to the next command's arrival ("odom_to_command_*_ms": the
+// bridge's whole loop as the robot sees it; with --latency the added delay is not included).
 #include <atomic>
 #include <cstdint>
 #include <string>
