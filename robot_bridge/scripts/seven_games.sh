@@ -8,9 +8,10 @@
 #   e.g. ... build/bin /tmp/seven --attacker hj --value-function results/value_functions/dubins_1v0
 #        ... build/bin /tmp/seven --defender results/runs/hjarl/policy --attacker hj --value-function ...
 # Runs on an isolated domain (HJARL_SEVEN_GAMES_DOMAIN, default 77) so no real robot can hear it.
+# HJARL_SEVEN_GAMES_SIM_FLAGS adds simulator flags, e.g. "--noise-xy 0.005 --noise-yaw 0.01 --latency 0.05".
 set -euo pipefail
 if [[ $# -lt 2 ]]; then
-  sed -n 2,11p "$0" >&2
+  sed -n 2,12p "$0" >&2
   exit 2
 fi
 bin=$1
@@ -29,7 +30,9 @@ captures=0
 games=0
 while IFS=, read -r game xa ya tha xd yd thd; do
   [[ $game =~ ^[0-9]+$ ]] || continue
+  # shellcheck disable=SC2086  # the simulator flags are meant to split into words
   "$bin/hjarl-tb3-sim" --domain "$domain" --ns tb3_0 --pose "$xd,$yd,$thd" --ns tb3_1 --pose "$xa,$ya,$tha" \
+    ${HJARL_SEVEN_GAMES_SIM_FLAGS:-} \
     > "$out/sim_$game.out" 2> "$out/sim_$game.err" &
   sim_pid=$!
   # The simulator prints its ready line once its endpoints exist.
