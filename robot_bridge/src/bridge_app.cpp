@@ -44,7 +44,7 @@ BridgeApp::BridgeApp(BridgeOptions options) : options_(std::move(options)) {
     defender_ = std::make_unique<PursuitDefender>(g.defender_limits.max_angular);
   } else {
     try {
-      defender_ = std::make_unique<PolicyDefender>(options_.defender, g.defender_limits.max_angular);
+      defender_ = std::make_unique<PolicyDefender>(options_.defender, g.defender_limits.max_angular, g.game.arena_half_width);
     } catch (const std::exception& e) {
       throw std::runtime_error("--defender " + options_.defender + ": " + e.what());
     }

@@ -44,7 +44,8 @@ struct PolicyDefender::Impl {
   explicit Impl(nn::ActorCritic<float> m) : model(std::move(m)), ws(model, 1), z(6) {}
 };
 
-PolicyDefender::PolicyDefender(const std::filesystem::path& dir, double max_turn) : max_turn_(max_turn) {
+PolicyDefender::PolicyDefender(const std::filesystem::path& dir, double max_turn, double arena_half_width)
+    : max_turn_(max_turn) {
   const auto manifest_path = dir / "manifest.json";
   std::ifstream in(manifest_path);
   if (!in) throw std::runtime_error("policy " + dir.string() + ": no manifest.json (export a policy with `hjarl train`)");
@@ -91,6 +92,7 @@ PolicyDefender::PolicyDefender(const std::filesystem::path& dir, double max_turn
     impl_->normalise = true;
     impl_->clip = m.value("observation_clip", 10.0);
   }
+  impl_->half_width = arena_half_width;
   name_ = "policy:" + m.value("algorithm", std::string("?")) + ":v" + std::to_string(m.value("policy_version", 0));
 }
 
@@ -116,14 +118,14 @@ double PolicyDefender::turn(const GameState& s) {
 
 SimAttacker::SimAttacker(std::unique_ptr<sim::DisturbanceSource> source, const sim::ReachAvoidDubinsConfig& game,
                          std::shared_ptr<void> keep)
-    : keep_(std::move(keep)), source_(std::move(source)) {
+    : keep_(std::move(keep)), source_(std::move(source)), dt_(game.dt) {
   sim::ReachAvoidDubins env(game);
   source_->bind(env.spec().adversary);
 }
 
 double SimAttacker::turn(const GameState& s) {
   for (int i = 0; i < 6; ++i) observation_[static_cast<std::size_t>(i)] = static_cast<float>(s[static_cast<std::size_t>(i)]);
-  sim::DisturbanceQuery q{s, observation_, step_, step_ * 0.05};
+  sim::DisturbanceQuery q{s, observation_, step_, step_ * dt_};
   source_->disturbance(q, d_);
   ++step_;
   return d_[0];

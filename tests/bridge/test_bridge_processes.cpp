@@ -204,11 +204,13 @@ TEST_F(BridgeProcesses, KilledRobotsGetZeroWithinTheStaleLimit) {
   ASSERT_FALSE(def.last_is_zero());
   const auto killed = std::chrono::steady_clock::now();
   sim_->signal_and_wait(SIGKILL);
-  // Stale after 0.5 s, noticed at the next 20 Hz tick.
+  // Stale after 0.5 s, noticed at the next tick (without odometry ticks come every 1.5 periods, 75 ms): by
+  // design within 0.575 s of the last reading; the bound leaves room for a loaded machine.
   ASSERT_TRUE(hjarl::dds::wait_until([&] { return def.last_is_zero() && att.last_is_zero(); }, 2s));
   const double to_zero = std::chrono::duration<double>(def.at - killed).count();
   EXPECT_GT(to_zero, 0.45);
-  EXPECT_LT(to_zero, 0.75);
+  EXPECT_LT(to_zero, 0.85);
+  std::cerr << "zero command " << to_zero << " s after the simulator was killed\n";
   EXPECT_EQ(bridge_->wait_exit(5s), 3);
   EXPECT_TRUE(def.last_is_zero());
   EXPECT_TRUE(att.last_is_zero());

@@ -44,7 +44,8 @@ class PursuitDefender final : public TurnController {
 // scaled by max_turn, as the environment does. Throws std::runtime_error naming the file and what does not fit.
 class PolicyDefender final : public TurnController {
  public:
-  PolicyDefender(const std::filesystem::path& dir, double max_turn);
+  // arena_half_width: the environment clamps xy observations onto [-h, h] (ReachAvoidDubinsConfig).
+  PolicyDefender(const std::filesystem::path& dir, double max_turn, double arena_half_width = 1.1);
   ~PolicyDefender() override;
   std::string name() const override { return name_; }
   double turn(const GameState& s) override;
@@ -70,6 +71,7 @@ class SimAttacker final : public TurnController {
   std::unique_ptr<sim::DisturbanceSource> source_;
   std::array<float, 6> observation_{};
   std::array<double, 1> d_{};
+  double dt_ = 0.05;
   int step_ = 0;
 };
 
