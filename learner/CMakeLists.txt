@@ -17,12 +17,14 @@ add_library(hjarl_rl ${HJARL_RL_SOURCES})
 target_include_directories(hjarl_rl PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(hjarl_rl PUBLIC hjarl_nn Threads::Threads PRIVATE nlohmann_json::nlohmann_json)
 
-# `hjarl train`: the learner and W rollout workers in one process over the in-process channels.
+# `hjarl train`: the learner and W rollout workers in one process over the in-process channels; `hjarl eval`
+# (hjarl_eval's command line); `hjarl experiment` (train, evaluate, report).
 if(TARGET hjarl_worker)
   file(GLOB HJARL_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/app/*.cpp)
   add_executable(hjarl ${HJARL_APP_SOURCES})
-  target_link_libraries(hjarl PRIVATE hjarl_worker hjarl_rl hjarl_hj CLI11::CLI11 spdlog::spdlog)
+  target_link_libraries(hjarl PRIVATE hjarl_worker hjarl_eval hjarl_rl hjarl_hj CLI11::CLI11 spdlog::spdlog)
 endif()
 
 # The same channels over DDS (hjarl-learner, hjarl-worker, hjarl-monitor).
 add_subdirectory(dds)
+add_subdirectory(logging)  # CSV and TensorBoard logs of a run

@@ -18,7 +18,7 @@ hjarl_test_suite(test_idl idl hjarl_msgs hjarl_dds)
 hjarl_test_suite(test_hj hj hjarl_hj hjarl_hj_plot)
 add_dependencies(test_hj hjarl-solver)  # the CLI tests run the binary
 # Suites of the libraries that are still being built join as their targets appear.
-foreach(suite sim:hjarl_sim nn:hjarl_nn rl:hjarl_rl worker:hjarl_worker eval:hjarl_eval bridge:hjarl_bridge)
+foreach(suite sim:hjarl_sim nn:hjarl_nn rl:hjarl_rl worker:hjarl_worker eval:hjarl_eval bridge:hjarl_bridge logs:hjarl_run_logs)
   string(REPLACE ":" ";" parts ${suite})
   list(GET parts 0 folder)
   list(GET parts 1 library)

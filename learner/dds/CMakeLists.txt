@@ -8,4 +8,4 @@ target_link_libraries(hjarl-monitor PRIVATE hjarl_channels_dds CLI11::CLI11 spdl
 
 # The multi-process learner (the workers' executable is rollout_workers/app: hjarl-worker).
 add_executable(hjarl-learner learner_main.cpp)
-target_link_libraries(hjarl-learner PRIVATE hjarl_channels_dds hjarl_worker CLI11::CLI11 spdlog::spdlog hjarl_options)
+target_link_libraries(hjarl-learner PRIVATE hjarl_channels_dds hjarl_worker hjarl_run_logs CLI11::CLI11 spdlog::spdlog hjarl_options)

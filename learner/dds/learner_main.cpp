@@ -16,6 +16,7 @@
 #include <spdlog/spdlog.h>
 
 #include "hjarl/common/config.hpp"
+#include "hjarl/logs/run_logs.hpp"
 #include "hjarl/dds/endpoint.hpp"
 #include "hjarl/rl/dds_channels.hpp"
 #include "hjarl/rl/learner.hpp"
@@ -80,7 +81,9 @@ int main(int argc, char** argv) {
     hjarl::rl::DdsExperienceSource experience(participant, lc.run_id);
     hjarl::rl::DdsStatsSink dds_stats(participant);
     LogAndProgress log(config.output_dir / "stats.jsonl", !resume.empty());
-    hjarl::rl::FanOutStatsSink stats({&dds_stats, &log});
+    hjarl::logs::CsvStatsSink csv(config.output_dir / "stats.csv", !resume.empty());
+    hjarl::logs::TensorBoardStatsSink tensorboard(config.output_dir / "tensorboard");
+    hjarl::rl::FanOutStatsSink stats({&dds_stats, &log, &csv, &tensorboard});
 
     hjarl::rl::Learner learner(lc, weights, experience, stats);
     if (!resume.empty()) learner.resume(resume);
@@ -94,7 +97,8 @@ int main(int argc, char** argv) {
     std::printf("updates:    %lld in this process (%lld in all)\n", static_cast<long long>(updates),
                 static_cast<long long>(learner.updates()));
     std::printf("checkpoints: %s\n", lc.checkpoint_dir.string().c_str());
-    std::printf("stats log:  %s\n", (config.output_dir / "stats.jsonl").string().c_str());
+    std::printf("stats log:  %s (and stats.csv, %s)\n", (config.output_dir / "stats.jsonl").string().c_str(),
+                tensorboard.path().string().c_str());
     std::printf("policy:     %s\n", policy_dir.string().c_str());
     return g_stop ? 130 : 0;
   } catch (const std::exception& e) {
