@@ -50,6 +50,11 @@ int main(int argc, char** argv) {
   auto* as = cli.add_option("--attacker-start", attacker_start, "the same for the attacker");
   cli.get_option("--defender-frame")->excludes(ds);
   cli.get_option("--attacker-frame")->excludes(as);
+  std::string starts;
+  cli.add_option("--starts", starts, "protocol file (configs/bridge/seven_games.csv): one game per start state, each "
+                                     "begun once the robots stand still at it");
+  cli.add_option("--start-tolerance", o.start_tolerance_xy, "m from a protocol start")->capture_default_str();
+  cli.add_option("--start-heading-tolerance", o.start_tolerance_heading, "rad from a protocol start")->capture_default_str();
   cli.add_option("--destination", destination, "xmin,xmax,ymin,ymax of the destination (game frame)");
   cli.add_option("--capture-radius", capture, "m")->capture_default_str();
   cli.add_option("--time-limit", time_limit, "s per game")->capture_default_str();
@@ -99,6 +104,13 @@ int main(int argc, char** argv) {
       o.game.game.destinations = {{d[0], d[1], d[2], d[3]}};
     }
     if (!(o.game.safety.stale_after > 0)) throw std::invalid_argument("--stale-after must be > 0");
+    if (!starts.empty()) {
+      o.starts = load_start_states(starts);
+      // The operator repositions the robots before every game: give them ten minutes unless told otherwise.
+      if (cli.count("--start-timeout") == 0) o.start_timeout = 600.0;
+    }
+    if (!(o.start_tolerance_xy > 0 && o.start_tolerance_heading > 0))
+      throw std::invalid_argument("--start-tolerance and --start-heading-tolerance must be > 0");
     BridgeApp app(o);
     g_app = &app;
     std::signal(SIGINT, on_signal);

@@ -64,6 +64,10 @@ BridgeApp::BridgeApp(BridgeOptions options) : options_(std::move(options)) {
   }
   if (!(options_.rate > 0 && options_.rate <= 1000)) throw std::invalid_argument("--rate must be in (0, 1000] Hz");
   if (options_.games < 1) throw std::invalid_argument("--games must be at least 1");
+  if (normalise_namespace(options_.defender_ns) == normalise_namespace(options_.attacker_ns))
+    throw std::invalid_argument("--defender-ns and --attacker-ns are both \"" + options_.defender_ns +
+                                "\": the robots need their own topics");
+  if (!options_.starts.empty()) options_.games = static_cast<int>(options_.starts.size());
 }
 
 BridgeApp::~BridgeApp() = default;
@@ -71,6 +75,15 @@ BridgeApp::~BridgeApp() = default;
 int BridgeApp::run() {
   const bool manual = attacker_ == nullptr;
   GameRunner runner(options_.game, std::move(defender_), std::move(attacker_));
+  const auto require_start = [&](int game) {
+    if (options_.starts.empty()) return;
+    GameRunner::RequiredStart r;
+    r.state = options_.starts[static_cast<std::size_t>(game - 1)];
+    r.tolerance_xy = options_.start_tolerance_xy;
+    r.tolerance_heading = options_.start_tolerance_heading;
+    runner.require_start(r);
+  };
+  require_start(1);
   std::mutex mutex;
   // Before any DDS entity exists: a bad path must fail before a robot could be commanded.
   std::ofstream log(options_.log_path, std::ios::app);
@@ -143,8 +156,10 @@ int BridgeApp::run() {
         if (stop_requested_.load()) runner.trip(StopReason::shutdown);
         out = runner.tick(now);
       }
-      cmd[kDefender]->write(twist_of(out.defender));
-      if (cmd[kAttacker]) cmd[kAttacker]->write(twist_of(out.attacker));
+      if (out.send) {
+        cmd[kDefender]->write(twist_of(out.defender));
+        if (cmd[kAttacker]) cmd[kAttacker]->write(twist_of(out.attacker));
+      }
 
       if (estop.load() && !estop_reported) {
         spdlog::warn("bridge: e-stop on {}: both robots stopped, latched until restart", options_.estop_topic);
@@ -181,7 +196,9 @@ int BridgeApp::run() {
           break;
         }
         if (now - finished_at >= options_.pause_between_games) {
+          std::lock_guard lock(mutex);  // the odometry callbacks read the runner's phase
           runner.next_game();
+          require_start(runner.record().game);
           waiting_since = now;
         }
       } else if (runner.phase() == Phase::waiting) {

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <fstream>
 #include <sstream>
 #include <stdexcept>
 
@@ -28,6 +29,29 @@ std::vector<double> parse_numbers(const std::string& flag, const std::string& te
     out.push_back(v);
   }
   if (out.size() != count) throw bad();
+  return out;
+}
+
+std::vector<std::array<double, 6>> load_start_states(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("--starts " + path + ": cannot open");
+  std::vector<std::array<double, 6>> out;
+  std::string line;
+  for (int n = 1; std::getline(in, line); ++n) {
+    const auto first = line.find_first_not_of(" \t\r");
+    if (first == std::string::npos || line[first] == '#') continue;
+    const std::string where = path + ":" + std::to_string(n);
+    std::vector<double> v;
+    try {
+      v = parse_numbers(where, line, 7);
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(std::string(e.what()) + " (game,xA,yA,thA,xD,yD,thD)");
+    }
+    if (v[0] != static_cast<double>(out.size() + 1))
+      throw std::runtime_error(where + ": game " + line.substr(0, line.find(',')) + ", expected " + std::to_string(out.size() + 1));
+    out.push_back({v[1], v[2], v[3], v[4], v[5], v[6]});
+  }
+  if (out.empty()) throw std::runtime_error("--starts " + path + ": no start states");
   return out;
 }
 

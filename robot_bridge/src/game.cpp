@@ -1,6 +1,7 @@
 #include "hjarl/bridge/game.hpp"
 
 #include <cmath>
+#include <cstdio>
 
 #include "hjarl/sim/reach_avoid_sig.hpp"
 
@@ -66,12 +67,38 @@ void GameRunner::next_game() {
   record_.game = n;
   phase_ = Phase::waiting;
   pending_trip_ = StopReason::none;
+  settle_since_ = -1.0;
+  waiting_since_ = -1.0;
 }
 
 void GameRunner::on_reading(int robot, const OdometryReading& r) {
   if (r.valid) latest_[static_cast<std::size_t>(robot)] = r;
   // While playing every reading is checked as it arrives, so a jump between two ticks is not missed.
   if (phase_ == Phase::playing) supervisor_.on_reading(robot, r);
+}
+
+std::string GameRunner::away_from_start(const GameState& s, double now) {
+  const RequiredStart& r = *required_;
+  for (int robot : {kAttacker, kDefender}) {
+    const std::size_t i = robot == kAttacker ? 0 : 3;
+    const double off = std::hypot(s[i] - r.state[i], s[i + 1] - r.state[i + 1]);
+    const double turn = std::fabs(wrap_angle(s[i + 2] - r.state[i + 2]));
+    if (off > r.tolerance_xy || turn > r.tolerance_heading) {
+      settle_since_ = -1.0;
+      char buf[200];
+      std::snprintf(buf, sizeof buf, "the %s is %.2f m and %.2f rad from its start (%.2f, %.2f, %.2f)",
+                    std::string(robot_name(robot)).c_str(), off, turn, r.state[i], r.state[i + 1], r.state[i + 2]);
+      return buf;
+    }
+  }
+  const bool moved = settle_since_ >= 0 && (std::hypot(s[0] - settle_state_[0], s[1] - settle_state_[1]) > 0.02 ||
+                                            std::hypot(s[3] - settle_state_[3], s[4] - settle_state_[4]) > 0.02);
+  if (settle_since_ < 0 || moved) {
+    settle_since_ = now;
+    settle_state_ = s;
+  }
+  if (now - settle_since_ < r.settle) return "the robots are at their starts, settling";
+  return "";
 }
 
 GameState GameRunner::current_state() const {
@@ -98,6 +125,8 @@ TickOutput GameRunner::tick(double now) {
       out.phase = phase_;
       return out;
     }
+    if (waiting_since_ < 0) waiting_since_ = now;
+    out.send = now - waiting_since_ < kWaitingZeroSeconds;
     const auto fresh = [&](int robot) {
       const auto& r = latest_[static_cast<std::size_t>(robot)];
       return r && now - r->receive_time <= config_.safety.stale_after;
@@ -107,12 +136,15 @@ TickOutput GameRunner::tick(double now) {
       out.phase = phase_;
       return out;  // zero commands
     }
-    waiting_for_ = start_problem(config_.game, current_state());
+    const GameState s0 = current_state();
+    waiting_for_ = start_problem(config_.game, s0);
+    if (waiting_for_.empty() && required_) waiting_for_ = away_from_start(s0, now);
     if (!waiting_for_.empty()) {
       out.phase = phase_;
       return out;
     }
     phase_ = Phase::playing;
+    out.send = true;
     start_ = now;
     supervisor_.reset(now);
     for (int robot : {kDefender, kAttacker}) supervisor_.on_reading(robot, *latest_[static_cast<std::size_t>(robot)]);

@@ -374,6 +374,34 @@ TEST(GameRunner, StartsOnlyFromAValidStartStateAndPlaysAgainAfterNextGame) {
   EXPECT_FALSE(g.supervisor().stopped());  // the supervisor was reset: the earlier game_over is gone
 }
 
+TEST(GameRunner, ProtocolStartWaitsForTheRobotsToStandAtTheStart) {
+  GameRunner g(test_config(), std::make_unique<ConstantTurn>(0.0), std::make_unique<ConstantTurn>(0.0));
+  GameRunner::RequiredStart r;
+  r.state = {-0.9, 0.2, 0.0, 0.5, -0.3, 1.57};  // game 1 of configs/bridge/seven_games.csv
+  g.require_start(r);
+  // Far from the start: waiting; zeros for the first second only, then silence (teleop may drive).
+  TickOutput o = step(g, 0.0, {0.0, 0.0, 0.0}, {-0.5, 0.5, 0.0});
+  EXPECT_EQ(o.phase, Phase::waiting);
+  EXPECT_TRUE(o.send);
+  EXPECT_NE(g.waiting_for().find("the attacker is 0.50 m"), std::string::npos) << g.waiting_for();
+  o = step(g, 1.01, {0.0, 0.0, 0.0}, {-0.5, 0.5, 0.0});
+  EXPECT_FALSE(o.send);
+  // The attacker arrives, the defender is 0.2 rad off its heading: still waiting.
+  o = step(g, 2.0, {0.5, -0.3, 1.2}, {-0.88, 0.2, 0.05});
+  EXPECT_NE(g.waiting_for().find("defender"), std::string::npos) << g.waiting_for();
+  // Both within tolerance: one second of standing still (< 2 cm) before the game starts.
+  o = step(g, 3.0, {0.52, -0.3, 1.5}, {-0.88, 0.2, 0.05});
+  EXPECT_EQ(o.phase, Phase::waiting);
+  EXPECT_EQ(g.waiting_for(), "the robots are at their starts, settling");
+  o = step(g, 3.5, {0.55, -0.3, 1.5}, {-0.88, 0.2, 0.05});  // the defender moved 3 cm: the second restarts
+  o = step(g, 4.4, {0.55, -0.3, 1.5}, {-0.88, 0.2, 0.05});
+  EXPECT_EQ(o.phase, Phase::waiting);
+  o = step(g, 4.5, {0.55, -0.3, 1.5}, {-0.88, 0.2, 0.05});
+  EXPECT_EQ(o.phase, Phase::playing);
+  EXPECT_TRUE(o.send);
+  EXPECT_NEAR(g.record().initial_state[3], 0.55, 1e-15);
+}
+
 TEST(GameRunner, TimeLimitAfterFifteenSeconds) {
   GameRunner g(test_config(), std::make_unique<ConstantTurn>(0.0), std::make_unique<ConstantTurn>(0.0));
   TickOutput o;
@@ -505,6 +533,26 @@ TEST(Wire, TopicNamesAndOdometryRoundTrip) {
   EXPECT_NEAR(r.pose.yaw, 0.0, 1e-12);
   m.pose().pose().position().y(NAN);
   EXPECT_FALSE(reading_from_odometry(m, {}, 5.0).valid);
+}
+
+TEST(Flags, ProtocolStartsFile) {
+  const auto starts = load_start_states(std::string(HJARL_SOURCE_DIR) + "/configs/bridge/seven_games.csv");
+  ASSERT_EQ(starts.size(), 7u);
+  const hjarl::sim::ReachAvoidDubinsConfig game;
+  for (const auto& s : starts) EXPECT_EQ(start_problem(game, s), "");  // every one a valid start
+  EXPECT_DOUBLE_EQ(starts[0][0], -0.9);
+  EXPECT_DOUBLE_EQ(starts[6][5], 0.0);
+  const fs::path bad = fs::temp_directory_path() / ("hjarl_bridge_starts_" + std::to_string(getpid()) + ".csv");
+  std::ofstream(bad) << "# comment\n1,0,0,0,0.5,0.5,0\n3,0,0,0,0.5,0.5,0\n";
+  try {
+    load_start_states(bad.string());
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(":3: game 3, expected 2"), std::string::npos) << e.what();
+  }
+  std::ofstream(bad) << "1,0,0,0,0.5\n";
+  EXPECT_THROW(load_start_states(bad.string()), std::runtime_error);
+  fs::remove(bad);
 }
 
 TEST(Flags, NumbersAndDomain) {

@@ -252,6 +252,21 @@ TEST_F(BridgeProcesses, EstopStopsBothRobots) {
   EXPECT_EQ(g[0]["stop_reason"], "estop");
 }
 
+// Protocol mode (--starts): the game begins once both robots have stood at the listed start for a second.
+TEST_F(BridgeProcesses, ProtocolModeStartsAtTheListedStart) {
+  const std::string starts = tmp("starts.csv");
+  std::ofstream(starts) << "# game,xA,yA,thA,xD,yD,thD\n1,-0.6,0.0,0.0,0.15,0.05,3.14\n";
+  start_sim("0.1,0.1,3.14159", "-0.6,0.0,0.0");  // the defender 7 cm from its listed start: within 0.10 m
+  const auto t0 = std::chrono::steady_clock::now();
+  start_bridge({"--starts", starts});
+  ASSERT_EQ(bridge_->wait_exit(15s), 0) << bridge_->stderr_text();
+  EXPECT_GT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 1.0);  // settled first
+  const auto g = games();
+  ASSERT_EQ(g.size(), 1u);
+  EXPECT_EQ(g[0]["outcome"], "captured");
+  std::filesystem::remove(starts);
+}
+
 // Manual attacker: the bridge only observes it and never publishes on its cmd_vel (here nobody drives it, so
 // it stands still and the defender captures it).
 TEST_F(BridgeProcesses, ManualAttackerIsObservedOnly) {

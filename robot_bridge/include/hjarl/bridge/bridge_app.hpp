@@ -14,6 +14,7 @@
 #include <atomic>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "hjarl/bridge/game.hpp"
 #include "hjarl/bridge/geometry.hpp"
@@ -35,6 +36,9 @@ struct BridgeOptions {
   std::string estop_topic = "rt/hjarl/estop";
   std::filesystem::path log_path = "bridge_games.jsonl";
   int games = 1;
+  // Protocol mode: game k waits for the robots at starts[k-1] (GameRunner::require_start); games = starts.size().
+  std::vector<GameState> starts;
+  double start_tolerance_xy = 0.10, start_tolerance_heading = 0.35;
   // s of zero commands before the next game may start; it starts as soon as the robots then stand in a valid
   // start state (start_problem()), so reposition them (teleop) within the pause.
   double pause_between_games = 10.0;

@@ -6,7 +6,9 @@
 //   waiting   until both robots have a fresh valid reading (younger than stale_after) that makes a valid
 //             start state (start_problem() is empty: both inside the arena, the attacker outside the
 //             destination, the robots more than the capture radius apart); zero commands are sent meanwhile
-//             (a robot may still be driving a previous process's command)
+//             for the first `kWaitingZeroSeconds` of the wait (a robot may still be driving a previous
+//             process's command), then nothing, so that an operator can drive the robots to their starts by
+//             teleop without the bridge fighting it
 //   playing   every tick: supervisor check (staleness), referee (arrival first, then capture, then the time
 //             limit, as the environment), the controllers' turns clamped and quantised; any stop reason ends
 //             the game with zero commands
@@ -66,7 +68,10 @@ struct GameRecord {
 
 enum class Phase { waiting, playing, finished };
 
+inline constexpr double kWaitingZeroSeconds = 1.0;
+
 struct TickOutput {
+  bool send = true;             // false: publish nothing this tick (waiting, after the first second)
   Command defender, attacker;   // to send now
   bool send_attacker = true;    // false in manual mode: the bridge never commands the attacker
   Phase phase = Phase::waiting;
@@ -83,6 +88,17 @@ class GameRunner {
   void trip(StopReason reason) { pending_trip_ = pending_trip_ == StopReason::none ? reason : pending_trip_; }
   TickOutput tick(double now);
 
+  // Protocol games (the 7 starts of REFERENCE.md 2): the next game starts only once both robots stand within
+  // `tolerance_xy` m and `tolerance_heading` rad of `start` (game frame) and have moved less than 2 cm for
+  // `settle` s (the operator has let go of the teleop). nullopt: any valid start state, at once.
+  struct RequiredStart {
+    GameState state{};
+    double tolerance_xy = 0.10;
+    double tolerance_heading = 0.35;
+    double settle = 1.0;
+  };
+  void require_start(std::optional<RequiredStart> start) { required_ = start; }
+
   Phase phase() const { return phase_; }
   // While waiting with both robots reporting: why their state cannot start a game ("" otherwise).
   const std::string& waiting_for() const { return waiting_for_; }
@@ -93,6 +109,7 @@ class GameRunner {
 
  private:
   GameState current_state() const;
+  std::string away_from_start(const GameState& s, double now);
   void finish(double now);
 
   GameConfig config_;
@@ -103,6 +120,10 @@ class GameRunner {
   StopReason pending_trip_ = StopReason::none;
   double start_ = 0.0;
   std::string waiting_for_;
+  std::optional<RequiredStart> required_;
+  double settle_since_ = -1.0;
+  double waiting_since_ = -1.0;
+  GameState settle_state_{};
   GameRecord record_;
 };
 
