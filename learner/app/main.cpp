@@ -1,9 +1,11 @@
-// hjarl: the all-in-one training command. `main` parses the command line, builds the run from the config
+// hjarl: the umbrella command. `main` parses the command line, builds the run from the config
 // (hjarl_worker's training.hpp), routes SIGINT/SIGTERM to a stop flag (the run then checkpoints and exits) and
 // prints; everything else lives in the libraries.
 //
 //   hjarl train --config configs/train/sig_hjarl.yaml [--set ppo.learning_rate=1e-4] [--resume DIR]
 //               [--out DIR] [--seed N] [--total-steps N] [--workers N]
+//   hjarl eval capture-map|critic-map|episodes ...      (hjarl_eval's cli.hpp; `hjarl-eval` is an alias)
+//   hjarl experiment reach-avoid-sig [--steps N] [--methods hjarl,ppo,rarl,rap] [--seed S] [--out DIR]
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -20,50 +22,15 @@
 #include <spdlog/spdlog.h>
 
 #include "hjarl/common/config.hpp"
+#include "hjarl/eval/cli.hpp"
 #include "hjarl/worker/training.hpp"
+#include "experiment.hpp"
+#include "progress.hpp"
 
 namespace {
 
 std::atomic<bool> g_stop{false};
 extern "C" void on_signal(int) { g_stop = true; }
-
-std::string format_duration(double seconds) {
-  if (!std::isfinite(seconds) || seconds < 0) return "?";
-  const auto s = static_cast<long long>(seconds + 0.5);
-  char buf[32];
-  std::snprintf(buf, sizeof(buf), "%lld:%02lld:%02lld", s / 3600, (s / 60) % 60, s % 60);
-  return buf;
-}
-
-// One line per update on stderr (rewritten in place on a terminal): steps, throughput, return, the task's
-// outcome rate, ETA.
-class ProgressLine final : public hjarl::rl::StatsSink {
- public:
-  // outcome: the outcome whose rate is shown ("captured" in the games, "crashed" for the quadrotor), or empty.
-  explicit ProgressLine(std::string outcome) : outcome_(std::move(outcome)), tty_(isatty(fileno(stderr)) != 0) {}
-  void publish(const hjarl::rl::LearnerStatsData& s) override {
-    const double eta = s.steps_per_second > 0 ? (static_cast<double>(s.target_steps) - static_cast<double>(s.total_steps)) /
-                                                    s.steps_per_second
-                                              : NAN;
-    const double rate = s.outcome_rate(outcome_);
-    char rate_text[64] = "";
-    if (!outcome_.empty()) std::snprintf(rate_text, sizeof(rate_text), "  %s %.3f", outcome_.c_str(), std::isnan(rate) ? 0.0 : rate);
-    std::fprintf(stderr, "%supdate %llu  steps %llu/%llu (%.1f%%)  %.0f steps/s  return %.1f%s  kl %.4f  ETA %s%s",
-                 tty_ ? "\r\033[K" : "", static_cast<unsigned long long>(s.update),
-                 static_cast<unsigned long long>(s.total_steps), static_cast<unsigned long long>(s.target_steps),
-                 100.0 * static_cast<double>(s.total_steps) / static_cast<double>(std::max<std::uint64_t>(1, s.target_steps)),
-                 s.steps_per_second, s.episode_return_mean, rate_text, s.loss("approx_kl"),
-                 format_duration(eta).c_str(), tty_ ? "" : "\n");
-    std::fflush(stderr);
-  }
-  void finish() {
-    if (tty_) std::fputc('\n', stderr);
-  }
-
- private:
-  std::string outcome_;
-  bool tty_;
-};
 
 }  // namespace
 
@@ -84,9 +51,17 @@ int main(int argc, char** argv) {
   train->add_option("--seed", seed, "Run seed (run.seed)");
   train->add_option("--total-steps", total_steps, "Environment steps to train for (run.total_steps)");
   train->add_option("--workers", workers, "Rollout worker threads (run.workers)");
+  auto* eval_cmd = app.add_subcommand("eval", "Evaluate a policy: capture maps, critic maps, episode statistics");
+  eval_cmd->require_subcommand(1);
+  const auto eval_commands = hjarl::eval::add_eval_commands(*eval_cmd);
+  const auto experiment_commands = hjarl::app::add_experiment_commands(app);
   CLI11_PARSE(app, argc, argv);
+  if (eval_cmd->parsed()) return eval_commands->run("hjarl eval");
   // Logs and the progress line on stderr; stdout carries only the summary (where things went, the figures).
   spdlog::set_default_logger(spdlog::stderr_color_mt("hjarl"));
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  if (experiment_commands->parsed()) return experiment_commands->run(&g_stop);
 
   try {
     auto doc = hjarl::config::load_file(config_path);
@@ -97,12 +72,7 @@ int main(int argc, char** argv) {
     if (workers) doc.set("run.workers", std::to_string(*workers));
     for (const auto& o : overrides) doc.apply_override(o);
     const hjarl::worker::TrainConfig config = hjarl::worker::read_train_config(doc);
-
-    std::signal(SIGINT, on_signal);
-    std::signal(SIGTERM, on_signal);
-    ProgressLine progress(config.task.name.rfind("reach_avoid", 0) == 0 ? "captured"
-                          : config.task.name == "quadrotor"           ? "crashed"
-                                                                      : "");
+    hjarl::app::ProgressLine progress(hjarl::app::progress_outcome(config.task.name));
     spdlog::info("training {} ({} on {}): {} steps, {} workers x {} envs x {} steps per update, output {}", config.name,
                  config.learner.algorithm, config.task.name, config.learner.total_steps, config.workers,
                  config.envs_per_worker(), config.learner.num_steps, config.output_dir.string());
