@@ -248,7 +248,7 @@ TEST(Learner, UpdateReturnsFalseWhenStoppedWhileWaiting) {
 
 TEST(Learner, ConfigErrorsNameTheField) {
   LearnerConfig c = small_config();
-  c.algorithm = "rarl";
+  c.algorithm = "a2c";
   try {
     c.validate();
     FAIL();

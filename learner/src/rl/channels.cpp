@@ -43,6 +43,16 @@ std::string ExperienceBatchData::check_shape() const {
        }) {
     if (!problem.empty()) return problem;
   }
+  if (adversary_actions.size() % n != 0) {
+    return "adversary_actions has " + std::to_string(adversary_actions.size()) + " entries, not a multiple of " + counts;
+  }
+  if (!adversary_actions.empty() || !adversary_log_probs.empty()) {
+    if (const std::string p = size_problem("adversary_log_probs", adversary_log_probs, n, counts); !p.empty()) return p;
+    if (adversary_actions.empty()) return "adversary_log_probs without adversary_actions";
+  }
+  if (!adversary_indices.empty()) {
+    if (const std::string p = size_problem("adversary_indices", adversary_indices, n, counts); !p.empty()) return p;
+  }
   std::size_t truncations = 0;
   for (std::size_t i = 0; i < n; ++i) {
     if (terminated[i] > 1 || truncated[i] > 1) return "flag at sample " + std::to_string(i) + " is neither 0 nor 1";

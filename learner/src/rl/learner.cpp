@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <system_error>
@@ -79,6 +80,27 @@ nlohmann::json run_shape(const LearnerConfig& c) {
           {"normalize_rewards", c.normalize_rewards}};
 }
 
+// The adversaries' part of the shape, only when there are adversaries (so PPO checkpoints keep their shape).
+void add_adversary_shape(const LearnerConfig& c, nlohmann::json& shape) {
+  if (c.adversary.count == 0) return;
+  shape["adversaries"] = c.adversary.count;
+  shape["adversary_act_dim"] = c.adversary.network.act_dim;
+  shape["adversary_actor_hidden"] = c.adversary.network.actor_hidden;
+  shape["adversary_critic_hidden"] = c.adversary.network.critic_hidden;
+  shape["protagonist_updates"] = c.adversary.protagonist_updates;
+  shape["adversary_updates"] = c.adversary.adversary_updates;
+}
+
+std::string adversary_file(int k, const char* what) { return "adversary_" + std::to_string(k) + "_" + what + ".hjnn"; }
+
+// Adversary k's initialisation engine: its own, so the protagonist's initial weights and shuffling are PPO's.
+std::uint64_t adversary_seed(std::uint64_t seed, int k) {
+  std::uint64_t z = seed + 0x9E3779B97F4A7C15ull * static_cast<std::uint64_t>(k + 1);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
 }  // namespace
 
 void write_file_atomically(const fs::path& path, nn::ByteView bytes) {
@@ -101,7 +123,20 @@ void LearnerConfig::validate() const {
     if (!ok) throw std::invalid_argument("LearnerConfig." + field + ": " + what);
   };
   require(std::find(std::begin(kAlgorithms), std::end(kAlgorithms), algorithm) != std::end(kAlgorithms), "algorithm",
-          "expected ppo, ppo_random or hjarl, got \"" + algorithm + "\"");
+          "expected ppo, ppo_random, hjarl, rarl or rap, got \"" + algorithm + "\"");
+  const bool learned = algorithm == "rarl" || algorithm == "rap";
+  if (algorithm == "rarl") require(adversary.count == 1, "adversary.count", "rarl trains exactly one adversary");
+  if (algorithm == "rap") require(adversary.count >= 1 && adversary.count <= 1024, "adversary.count", "rap needs 1..1024 adversaries");
+  if (!learned) require(adversary.count == 0, "adversary.count", "only rarl and rap train adversaries");
+  if (learned) {
+    require(adversary.network.obs_dim == network.obs_dim, "adversary.network.obs_dim",
+            "the adversary reads the protagonist's observation (" + std::to_string(network.obs_dim) + ")");
+    require(adversary.network.act_dim >= 1, "adversary.network.act_dim", "must be positive (the disturbance dimension)");
+    require(adversary.protagonist_updates >= 1, "adversary.protagonist_updates", "must be at least 1");
+    require(adversary.adversary_updates >= 1, "adversary.adversary_updates", "must be at least 1");
+    require(std::isfinite(adversary.log_std_init), "adversary.log_std_init", "must be finite");
+    adversary.ppo.validate();
+  }
   require(num_envs >= 1, "num_envs", "must be at least 1");
   require(num_steps >= 1, "num_steps", "must be at least 1");
   require(total_steps >= num_envs * num_steps, "total_steps",
@@ -133,8 +168,23 @@ Learner::Learner(LearnerConfig config, WeightsPublisher& weights, ExperienceSour
       obs_rms_(config_.network.obs_dim),
       reward_scaler_(config_.num_envs, config_.ppo.gamma),
       raw_obs_(config_.network.obs_dim, config_.steps_per_update()),
+      sample_adversary_(static_cast<std::size_t>(config_.steps_per_update()), -1),
       started_(Clock::now()) {
   nn::orthogonal_init(model_, rng_, config_.log_std_init);
+  for (int k = 0; k < config_.adversary.count; ++k) {
+    adversaries_.push_back(std::make_unique<Adversary>(config_.adversary, config_.num_steps, config_.num_envs,
+                                                       adversary_seed(config_.seed, k)));
+  }
+}
+
+Learner::Adversary::Adversary(const AdversaryConfig& c, Index num_steps, Index num_envs, std::uint64_t seed)
+    : model(c.network),
+      optimiser(model, c.ppo),
+      buffer(c.network.obs_dim, c.network.act_dim, num_steps, num_envs),
+      workspace(model, num_steps * num_envs, c.ppo.minibatch_size(num_steps * num_envs)),
+      critic_ws(model, num_steps * num_envs) {
+  std::mt19937_64 init(seed);
+  nn::orthogonal_init(model, init, c.log_std_init);
 }
 
 PolicyWeightsMessage Learner::weights_message() const {
@@ -148,7 +198,23 @@ PolicyWeightsMessage Learner::weights_message() const {
   return m;
 }
 
-void Learner::publish_weights() { weights_.publish(weights_message()); }
+PolicyWeightsMessage Learner::adversary_weights_message(int k) const {
+  PolicyWeightsMessage m;
+  m.sender_id = config_.sender_id;
+  m.run_id = config_.run_id;
+  m.policy_version = version_;
+  m.role = adversary_role(k);
+  m.parameters = nn::save_parameters(adversary_model(k));
+  // The adversary reads the protagonist's observation, normalised with the same statistics.
+  if (config_.normalize_observations) m.observation_normalizer = save_running_mean_std(obs_rms_);
+  return m;
+}
+
+void Learner::publish_weights() {
+  // Adversaries first: a worker that sees protagonist version v finds the adversaries of v already there.
+  for (int k = 0; k < num_adversaries(); ++k) weights_.publish(adversary_weights_message(k));
+  weights_.publish(weights_message());
+}
 
 std::string Learner::reject_reason(const ExperienceBatchData& b) const {
   if (b.run_id != config_.run_id) return "run_id \"" + b.run_id + "\" is not this run's \"" + config_.run_id + "\"";
@@ -164,7 +230,23 @@ std::string Learner::reject_reason(const ExperienceBatchData& b) const {
     return "policy_version " + std::to_string(b.policy_version) + " is newer than the learner's " +
            std::to_string(version_);
   }
-  return b.check_shape();
+  if (std::string shape = b.check_shape(); !shape.empty()) return shape;
+  if (!adversaries_.empty()) {
+    const std::size_t n = b.num_samples();
+    const auto adv_dim = static_cast<std::size_t>(config_.adversary.network.act_dim);
+    if (b.adversary_actions.size() != n * adv_dim) {
+      return "adversary_actions has " + std::to_string(b.adversary_actions.size()) + " entries, expected " +
+             std::to_string(n * adv_dim) + " (samples x adversary action dim " + std::to_string(adv_dim) + ")";
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::int32_t k = b.adversary_at(i);
+      if (k < 0 || k >= num_adversaries()) {
+        return "sample " + std::to_string(i) + " names adversary " + std::to_string(k) + ", the run has " +
+               std::to_string(num_adversaries());
+      }
+    }
+  }
+  return {};
 }
 
 bool Learner::update(const StopPredicate& stop) {
@@ -208,9 +290,19 @@ bool Learner::update(const StopPredicate& stop) {
     return a.sender_id != b.sender_id ? a.sender_id < b.sender_id : a.batch_sequence < b.batch_sequence;
   });
   fill_buffer(batches);
-  buffer_.compute_advantages(config_.ppo.gamma, config_.ppo.gae_lambda);
   const LearningRates rates = learning_rates(config_.ppo, update_ + 1, config_.num_updates());
-  const PpoStats ppo = ppo_update(model_, optimiser_, buffer_, config_.ppo, rates, rng_, workspace_);
+  // RARL/RAP alternate: the side not trained in this update stays frozen (parameters and Adam state untouched).
+  std::optional<PpoStats> ppo;
+  std::vector<NamedValue> adversary_losses;
+  if (config_.trains_protagonist(update_)) {
+    buffer_.compute_advantages(config_.ppo.gamma, config_.ppo.gae_lambda);
+    ppo = ppo_update(model_, optimiser_, buffer_, config_.ppo, rates, rng_, workspace_);
+  } else {
+    for (int k = 0; k < num_adversaries(); ++k) {
+      fill_adversary_buffer(k, batches);
+      update_adversary(k, adversary_losses);
+    }
+  }
   // 4. The statistics learn from this batch after the update, so version v + 1 acts with them.
   if (config_.normalize_observations) obs_rms_.update(raw_obs_);
   const double update_seconds = std::chrono::duration<double>(Clock::now() - update_start).count();
@@ -220,7 +312,8 @@ bool Learner::update(const StopPredicate& stop) {
   ++version_;
   total_steps_ += needed;
   publish_weights();
-  fill_stats(ppo, batches, wait_seconds, update_seconds, lag_sum, lag_count, rates);
+  fill_stats(ppo ? &*ppo : nullptr, std::move(adversary_losses), batches, wait_seconds, update_seconds, lag_sum,
+             lag_count, rates);
   stats_.publish(last_stats_);
   return true;
 }
@@ -249,6 +342,7 @@ void Learner::fill_buffer(const std::vector<ExperienceBatchData>& batches) {
         buffer_.rewards[col] = static_cast<float>(b.rewards[src] * config_.reward_scale);
         buffer_.terminated[static_cast<std::size_t>(col)] = b.terminated[src];
         buffer_.truncated[static_cast<std::size_t>(col)] = b.truncated[src];
+        sample_adversary_[static_cast<std::size_t>(col)] = adversaries_.empty() ? -1 : b.adversary_at(src);
         if (b.truncated[src]) {
           bootstraps.push_back({col, b.bootstrap_observations.data() + next_bootstrap * obs_dim});
           ++next_bootstrap;
@@ -264,10 +358,13 @@ void Learner::fill_buffer(const std::vector<ExperienceBatchData>& batches) {
   // Every observation the networks see is normalised with version v's statistics, as the workers did.
   buffer_.obs = raw_obs_;
   if (config_.normalize_observations) obs_rms_.normalise(buffer_.obs, config_.observation_clip);
+  bootstrap_cols_.clear();
   if (!bootstraps.empty()) {
-    nn::Matrix<float> obs(obs_dim, static_cast<Index>(bootstraps.size()));
+    nn::Matrix<float>& obs = bootstrap_obs_;
+    obs.resize(obs_dim, static_cast<Index>(bootstraps.size()));
     for (std::size_t k = 0; k < bootstraps.size(); ++k) {
       for (Index i = 0; i < obs_dim; ++i) obs(i, static_cast<Index>(k)) = bootstraps[k].obs[i];
+      bootstrap_cols_.push_back(bootstraps[k].column);
     }
     if (config_.normalize_observations) obs_rms_.normalise(obs, config_.observation_clip);
     if (bootstrap_ws_.critic.max_batch < obs.cols()) bootstrap_ws_ = nn::ActorCriticWorkspace<float>(model_, obs.cols());
@@ -291,8 +388,92 @@ void Learner::fill_buffer(const std::vector<ExperienceBatchData>& batches) {
   }
 }
 
-void Learner::fill_stats(const PpoStats& ppo, const std::vector<ExperienceBatchData>& batches, double wait_seconds,
-                         double update_seconds, double lag_sum, std::int64_t lag_count, const LearningRates& rates) {
+void Learner::fill_adversary_buffer(int k, const std::vector<ExperienceBatchData>& batches) {
+  Adversary& a = *adversaries_[static_cast<std::size_t>(k)];
+  RolloutBuffer<float>& buf = a.buffer;
+  const Index E = config_.num_envs, T = config_.num_steps;
+  const Index adv_dim = config_.adversary.network.act_dim;
+  buf.obs = buffer_.obs;  // the protagonist's observation, normalised as the workers did
+  Index env_offset = 0;
+  for (const ExperienceBatchData& b : batches) {
+    for (Index e = 0; e < static_cast<Index>(b.env_count); ++e) {
+      for (Index t = 0; t < T; ++t) {
+        const std::size_t src = static_cast<std::size_t>(e * T + t);
+        const Index col = t * E + env_offset + e;
+        for (Index i = 0; i < adv_dim; ++i) buf.actions(i, col) = b.adversary_actions[src * adv_dim + i];
+        buf.log_probs[col] = b.adversary_log_probs[src];
+      }
+    }
+    env_offset += b.env_count;
+  }
+  // Reward -r: the protagonist's reward as PPO sees it (scaled, normalised), negated.
+  buf.rewards = -buffer_.rewards;
+  buf.terminated = buffer_.terminated;
+  buf.truncated = buffer_.truncated;
+  // V_k(s_t) of every step, V_k(s'_t) where the protagonist bootstraps, V_k(s_{t+1}) elsewhere.
+  nn::forward_critic(a.model, a.critic_ws, buf.obs);
+  buf.values = a.critic_ws.values();
+  for (Index col = 0; col + E < buf.size(); ++col) buf.next_values[col] = buf.values[col + E];
+  if (!bootstrap_cols_.empty()) {
+    nn::forward_critic(a.model, a.critic_ws, bootstrap_obs_);
+    const auto v = a.critic_ws.values();
+    for (std::size_t j = 0; j < bootstrap_cols_.size(); ++j) buf.next_values[bootstrap_cols_[j]] = v[static_cast<Index>(j)];
+  }
+  buf.compute_advantages(config_.adversary.ppo.gamma, config_.adversary.ppo.gae_lambda);
+}
+
+void Learner::update_adversary(int k, std::vector<NamedValue>& losses) {
+  Adversary& a = *adversaries_[static_cast<std::size_t>(k)];
+  const std::string prefix = adversary_role(k) + "/";
+  std::vector<Index> own;
+  for (Index col = 0; col < a.buffer.size(); ++col) {
+    if (sample_adversary_[static_cast<std::size_t>(col)] == k) own.push_back(col);
+  }
+  losses.push_back({prefix + "samples", static_cast<double>(own.size())});
+  if (own.empty()) return;  // no episode of this adversary in the batch
+  const LearningRates rates = learning_rates(config_.adversary.ppo, update_ + 1, config_.num_updates());
+  PpoStats ppo;
+  if (static_cast<Index>(own.size()) == a.buffer.size()) {
+    ppo = ppo_update(a.model, a.optimiser, a.buffer, config_.adversary.ppo, rates, rng_, a.workspace);
+  } else {
+    // Its own samples only, compacted; minibatches of about the configured size.
+    const auto n = static_cast<Index>(own.size());
+    RolloutBuffer<float> mine(a.buffer.obs.rows(), a.buffer.actions.rows(), n, 1);
+    for (Index j = 0; j < n; ++j) {
+      const Index col = own[static_cast<std::size_t>(j)];
+      mine.obs.col(j) = a.buffer.obs.col(col);
+      mine.actions.col(j) = a.buffer.actions.col(col);
+      mine.log_probs[j] = a.buffer.log_probs[col];
+      mine.values[j] = a.buffer.values[col];
+      mine.rewards[j] = a.buffer.rewards[col];
+      mine.next_values[j] = a.buffer.next_values[col];
+      mine.terminated[static_cast<std::size_t>(j)] = a.buffer.terminated[static_cast<std::size_t>(col)];
+      mine.truncated[static_cast<std::size_t>(j)] = a.buffer.truncated[static_cast<std::size_t>(col)];
+      mine.advantages[j] = a.buffer.advantages[col];
+      mine.returns[j] = a.buffer.returns[col];
+    }
+    PpoConfig pc = config_.adversary.ppo;
+    const double full = static_cast<double>(a.buffer.size());
+    pc.num_minibatches = std::max(1, static_cast<int>(std::lround(pc.num_minibatches * static_cast<double>(n) / full)));
+    PpoWorkspace<float> ws(a.model, n, pc.minibatch_size(n));
+    ppo = ppo_update(a.model, a.optimiser, mine, pc, rates, rng_, ws);
+  }
+  losses.insert(losses.end(), {{prefix + "policy_loss", ppo.policy_loss},
+                               {prefix + "value_loss", ppo.value_loss},
+                               {prefix + "entropy", ppo.entropy},
+                               {prefix + "approx_kl", ppo.approx_kl},
+                               {prefix + "clip_fraction", ppo.clip_fraction},
+                               {prefix + "explained_variance", ppo.explained_variance},
+                               {prefix + "grad_norm", ppo.grad_norm},
+                               {prefix + "epochs", static_cast<double>(ppo.epochs)},
+                               {prefix + "minibatch_steps", static_cast<double>(ppo.minibatch_steps)},
+                               {prefix + "early_stopped", ppo.early_stopped ? 1.0 : 0.0},
+                               {prefix + "learning_rate", rates.actor}});
+}
+
+void Learner::fill_stats(const PpoStats* ppo, std::vector<NamedValue> adversary_losses,
+                         const std::vector<ExperienceBatchData>& batches, double wait_seconds, double update_seconds,
+                         double lag_sum, std::int64_t lag_count, const LearningRates& rates) {
   LearnerStatsData& s = last_stats_;
   s = LearnerStatsData{};
   s.sender_id = config_.sender_id;
@@ -336,21 +517,39 @@ void Learner::fill_stats(const PpoStats& ppo, const std::vector<ExperienceBatchD
       ++s.level_counts[static_cast<std::size_t>(k)];
     }
   }
-  episodes_since_update_.clear();
 
-  s.losses = {{"policy_loss", ppo.policy_loss},
-              {"value_loss", ppo.value_loss},
-              {"entropy", ppo.entropy},
-              {"approx_kl", ppo.approx_kl},
-              {"old_approx_kl", ppo.old_approx_kl},
-              {"clip_fraction", ppo.clip_fraction},
-              {"explained_variance", ppo.explained_variance},
-              {"grad_norm", ppo.grad_norm},
-              {"epochs", static_cast<double>(ppo.epochs)},
-              {"minibatch_steps", static_cast<double>(ppo.minibatch_steps)},
-              {"early_stopped", ppo.early_stopped ? 1.0 : 0.0},
-              {"learning_rate", rates.actor},
-              {"critic_learning_rate", rates.critic}};
+  // The protagonist's losses when it was trained (always without adversaries), then the adversaries'.
+  if (ppo) {
+    s.losses = {{"policy_loss", ppo->policy_loss},
+                {"value_loss", ppo->value_loss},
+                {"entropy", ppo->entropy},
+                {"approx_kl", ppo->approx_kl},
+                {"old_approx_kl", ppo->old_approx_kl},
+                {"clip_fraction", ppo->clip_fraction},
+                {"explained_variance", ppo->explained_variance},
+                {"grad_norm", ppo->grad_norm},
+                {"epochs", static_cast<double>(ppo->epochs)},
+                {"minibatch_steps", static_cast<double>(ppo->minibatch_steps)},
+                {"early_stopped", ppo->early_stopped ? 1.0 : 0.0},
+                {"learning_rate", rates.actor},
+                {"critic_learning_rate", rates.critic}};
+  }
+  if (!adversaries_.empty()) {
+    s.losses.push_back({"trained_protagonist", ppo ? 1.0 : 0.0});
+    s.losses.insert(s.losses.end(), adversary_losses.begin(), adversary_losses.end());
+    // Episodes per adversary (RAP's draw) and their mean protagonist return.
+    std::vector<double> count(adversaries_.size(), 0.0), ret(adversaries_.size(), 0.0);
+    for (const auto& e : episodes_since_update_) {
+      if (e.adversary_index < 0 || e.adversary_index >= num_adversaries()) continue;
+      count[static_cast<std::size_t>(e.adversary_index)] += 1;
+      ret[static_cast<std::size_t>(e.adversary_index)] += e.episode_return;
+    }
+    for (int k = 0; k < num_adversaries(); ++k) {
+      const auto i = static_cast<std::size_t>(k);
+      s.losses.push_back({adversary_role(k) + "/episodes", count[i]});
+      if (count[i] > 0) s.losses.push_back({adversary_role(k) + "/episode_return_mean", ret[i] / count[i]});
+    }
+  }
   s.policy_lag_mean = lag_count > 0 ? lag_sum / static_cast<double>(lag_count) : 0.0;
   s.stale_steps_dropped = stale_steps_dropped_;
   const auto now = Clock::now();
@@ -362,6 +561,7 @@ void Learner::fill_stats(const PpoStats& ppo, const std::vector<ExperienceBatchD
                {"batches", static_cast<double>(batches.size())},
                {"rejected_batches", static_cast<double>(rejected_batches_)},
                {"surplus_steps_dropped", static_cast<double>(surplus_steps_dropped_)}};
+  episodes_since_update_.clear();
 }
 
 std::int64_t Learner::run(const StopPredicate& stop) {
@@ -397,6 +597,12 @@ fs::path Learner::save_checkpoint() {
   write_file_synced(tmp_dir / "adam_critic.hjnn", nn::save_adam_state(optimiser_.critic));
   write_file_synced(tmp_dir / "observation_normalizer.hjnn", save_running_mean_std(obs_rms_));
   write_file_synced(tmp_dir / "reward_statistics.hjnn", save_running_mean_std(reward_scaler_.statistics()));
+  for (int k = 0; k < num_adversaries(); ++k) {
+    const Adversary& a = *adversaries_[static_cast<std::size_t>(k)];
+    write_file_synced(tmp_dir / adversary_file(k, "parameters"), nn::save_parameters(a.model));
+    write_file_synced(tmp_dir / adversary_file(k, "adam_actor"), nn::save_adam_state(a.optimiser.actor));
+    write_file_synced(tmp_dir / adversary_file(k, "adam_critic"), nn::save_adam_state(a.optimiser.critic));
+  }
   std::ostringstream rng_text;
   rng_text << rng_;
   std::vector<double> returns(reward_scaler_.discounted_returns().data(),
@@ -415,7 +621,11 @@ fs::path Learner::save_checkpoint() {
       {"format", "hjarl-checkpoint"},
       {"format_version", 1},
       {"run_id", config_.run_id},
-      {"shape", run_shape(config_)},
+      {"shape", [&] {
+         nlohmann::json shape = run_shape(config_);
+         add_adversary_shape(config_, shape);
+         return shape;
+       }()},
       {"update", update_},
       {"policy_version", version_},
       {"total_steps", total_steps_},
@@ -466,7 +676,8 @@ void Learner::resume(const fs::path& path) {
   } catch (const std::exception& e) {
     throw std::runtime_error("resume: " + (dir / "state.json").string() + ": " + e.what());
   }
-  const nlohmann::json expected = run_shape(config_);
+  nlohmann::json expected = run_shape(config_);
+  add_adversary_shape(config_, expected);
   for (const auto& [key, value] : expected.items()) {
     if (!state["shape"].contains(key) || state["shape"][key] != value) {
       throw std::runtime_error("resume: the checkpoint " + dir.string() + " was made with " + key + " = " +
@@ -480,6 +691,12 @@ void Learner::resume(const fs::path& path) {
     nn::load_adam_state(optimiser_.critic, read_file(dir / "adam_critic.hjnn"));
     load_running_mean_std(read_file(dir / "observation_normalizer.hjnn"), obs_rms_);
     load_running_mean_std(read_file(dir / "reward_statistics.hjnn"), reward_scaler_.statistics());
+    for (int k = 0; k < num_adversaries(); ++k) {
+      Adversary& a = *adversaries_[static_cast<std::size_t>(k)];
+      nn::load_parameters(a.model, read_file(dir / adversary_file(k, "parameters")));
+      nn::load_adam_state(a.optimiser.actor, read_file(dir / adversary_file(k, "adam_actor")));
+      nn::load_adam_state(a.optimiser.critic, read_file(dir / adversary_file(k, "adam_critic")));
+    }
   } catch (const nn::SerialisationError& e) {
     throw std::runtime_error("resume: " + dir.string() + ": " + e.what());
   }

@@ -88,6 +88,12 @@ RolloutWorker::RolloutWorker(RolloutWorkerConfig config, const sim::TaskConfig& 
   if (config_.num_steps < 1) throw std::invalid_argument("RolloutWorker: num_steps must be at least 1");
   if (config_.worker_index < 0) throw std::invalid_argument("RolloutWorker: worker_index must be >= 0");
   task_.seed = config_.run_seed;
+  if (task_.disturbance.kind == sim::DisturbanceKind::external) {
+    num_adversaries_ = std::max(1, config_.adversaries);
+  } else if (config_.adversaries > 0) {
+    throw std::invalid_argument("RolloutWorker: learned adversaries act through task disturbance kind external, not " +
+                                std::string(sim::disturbance_kind_name(task_.disturbance.kind)));
+  }
   envs_.resize(static_cast<std::size_t>(config_.num_envs));
   for (int e = 0; e < config_.num_envs; ++e) {
     Slot& s = envs_[static_cast<std::size_t>(e)];
@@ -95,9 +101,21 @@ RolloutWorker::RolloutWorker(RolloutWorkerConfig config, const sim::TaskConfig& 
     s.disturbance = sim::make_disturbance(task_, value_functions_);
     s.env->set_disturbance(s.disturbance.get());
     s.stream = sim::RandomStream::for_stream(task_.seed, config_.env_index(e));
+    if (num_adversaries_ > 0) s.external = dynamic_cast<sim::ExternalDisturbance*>(s.disturbance.get());
   }
   obs_dim_ = envs_.front().env->spec().observation.dim();
   act_dim_ = envs_.front().env->spec().action.dim();
+  if (num_adversaries_ > 0) {
+    adv_dim_ = envs_.front().env->spec().adversary.disturbance.dim();
+    if (!envs_.front().external || adv_dim_ < 1) throw std::logic_error("RolloutWorker: no external disturbance to drive");
+    adversary_models_.resize(static_cast<std::size_t>(num_adversaries_));
+    adversary_ws_.resize(static_cast<std::size_t>(num_adversaries_));
+    adversary_incoming_.resize(static_cast<std::size_t>(num_adversaries_));
+    adversary_accepted_.resize(static_cast<std::size_t>(num_adversaries_));
+    adversary_actions_.resize(adv_dim_, config_.num_envs);
+    adversary_log_probs_.assign(static_cast<std::size_t>(num_adversaries_), nn::Vector<float>(config_.num_envs));
+    for (Slot& s : envs_) s.episode_adversary_actions.reserve(static_cast<std::size_t>(s.env->spec().max_steps * adv_dim_));
+  }
   for (Slot& s : envs_) {
     s.obs.resize(static_cast<std::size_t>(obs_dim_));
     s.episode_actions.reserve(static_cast<std::size_t>(s.env->spec().max_steps * act_dim_));
@@ -112,45 +130,75 @@ RolloutWorker::RolloutWorker(RolloutWorkerConfig config, const sim::TaskConfig& 
 void RolloutWorker::start_episode(Slot& s) {
   s.stream_at_reset = s.stream;
   s.env->reset(s.stream, s.obs);
+  // RAP: the episode's adversary, uniform over the population, from the environment's stream (replays with it).
+  if (num_adversaries_ == 1) s.adversary = 0;
+  if (num_adversaries_ > 1) {
+    s.adversary = std::min(num_adversaries_ - 1, static_cast<int>(s.stream.uniform() * num_adversaries_));
+  }
+  s.episode_adversary_actions.clear();
   s.episode_actions.clear();
   s.episode_return = 0.0;
   s.episode_length = 0;
 }
 
-bool RolloutWorker::accept(const rl::PolicyWeightsMessage& w) {
-  const auto refuse = [&](const std::string& why) {
-    spdlog::error("{}: refusing weights version {} of run \"{}\": {}", config_.sender_id(), w.policy_version, w.run_id,
-                  why);
-    return false;
-  };
-  if (w.run_id != config_.run_id) return refuse("another run (this one is \"" + config_.run_id + "\")");
+std::string RolloutWorker::load_weights(const rl::PolicyWeightsMessage& w, std::unique_ptr<nn::ActorCritic<float>>& model,
+                                        nn::Bytes& accepted, int act_dim) {
+  if (w.run_id != config_.run_id) return "another run (this one is \"" + config_.run_id + "\")";
   try {
-    if (!model_) {
-      // First weights: the architecture comes from the learner; the only allocation of the worker's networks.
-      auto model = std::make_unique<nn::ActorCritic<float>>(nn::load_actor_critic<float>(w.parameters));
-      if (model->obs_dim() != obs_dim_ || model->act_dim() != act_dim_) {
-        return refuse("networks for " + std::to_string(model->obs_dim()) + " observations and " +
-                      std::to_string(model->act_dim()) + " actions, the task has " + std::to_string(obs_dim_) +
-                      " and " + std::to_string(act_dim_));
+    if (!model) {
+      // First weights: the architecture comes from the learner; the only allocation of these networks.
+      auto built = std::make_unique<nn::ActorCritic<float>>(nn::load_actor_critic<float>(w.parameters));
+      if (built->obs_dim() != obs_dim_ || built->act_dim() != act_dim) {
+        return "networks for " + std::to_string(built->obs_dim()) + " observations and " +
+               std::to_string(built->act_dim()) + " actions, the task has " + std::to_string(obs_dim_) + " and " +
+               std::to_string(act_dim);
       }
-      if (!all_finite(*model)) return refuse("non-finite parameters");
-      model_ = std::move(model);
-      ws_ = nn::ActorCriticWorkspace<float>(*model_, config_.num_envs);
-      obs_rms_ = rl::RunningMeanStd(obs_dim_);
+      if (!all_finite(*built)) return "non-finite parameters";
+      model = std::move(built);
     } else {
-      nn::load_parameters(*model_, w.parameters);  // in place, no allocation
-      if (!all_finite(*model_)) {
-        nn::load_parameters(*model_, accepted_parameters_);
-        return refuse("non-finite parameters");
+      nn::load_parameters(*model, w.parameters);  // in place, no allocation
+      if (!all_finite(*model)) {
+        nn::load_parameters(*model, accepted);
+        return "non-finite parameters";
       }
     }
-    normalise_ = !w.observation_normalizer.empty();
+  } catch (const nn::SerialisationError& e) {
+    if (model && !accepted.empty()) nn::load_parameters(*model, accepted);
+    return e.what();
+  }
+  accepted = w.parameters;  // copy-assignment into the same size: no allocation after the first
+  return {};
+}
+
+bool RolloutWorker::accept(const rl::PolicyWeightsMessage& w) {
+  const auto refuse = [&](const std::string& role, const std::string& why) {
+    spdlog::error("{}: refusing {} weights version {} of run \"{}\": {}", config_.sender_id(), role, w.policy_version,
+                  w.run_id, why);
+    return false;
+  };
+  const bool first = !model_;
+  if (const std::string why = load_weights(w, model_, accepted_parameters_, act_dim_); !why.empty()) {
+    return refuse(w.role, why);
+  }
+  if (first) {
+    ws_ = nn::ActorCriticWorkspace<float>(*model_, config_.num_envs);
+    obs_rms_ = rl::RunningMeanStd(obs_dim_);
+  }
+  normalise_ = !w.observation_normalizer.empty();
+  try {
     if (normalise_) rl::load_running_mean_std(w.observation_normalizer, obs_rms_);
   } catch (const nn::SerialisationError& e) {
-    if (model_ && !accepted_parameters_.empty()) nn::load_parameters(*model_, accepted_parameters_);
-    return refuse(e.what());
+    return refuse(w.role, e.what());
   }
-  accepted_parameters_ = w.parameters;  // copy-assignment into the same size: no allocation after the first
+  for (int k = 0; k < num_adversaries_; ++k) {
+    const auto i = static_cast<std::size_t>(k);
+    const bool built = adversary_models_[i] != nullptr;
+    if (const std::string why = load_weights(adversary_incoming_[i], adversary_models_[i], adversary_accepted_[i], adv_dim_);
+        !why.empty()) {
+      return refuse(adversary_incoming_[i].role, why);
+    }
+    if (!built) adversary_ws_[i] = nn::ActorCriticWorkspace<float>(*adversary_models_[i], config_.num_envs);
+  }
   version_ = static_cast<std::int64_t>(w.policy_version);
   return true;
 }
@@ -158,9 +206,21 @@ bool RolloutWorker::accept(const rl::PolicyWeightsMessage& w) {
 bool RolloutWorker::follow_weights(std::chrono::milliseconds timeout) {
   // Newer than both the weights in use and any refused ones, or a refused version would come back at once
   // (latest-wins keeps it) and the loop would spin on it.
-  if (!weights_.wait_newer(rl::kProtagonistRole, std::max(version_, refused_version_), timeout, incoming_)) return false;
+  if (!pending_) {
+    if (!weights_.wait_newer(rl::kProtagonistRole, std::max(version_, refused_version_), timeout, incoming_)) return false;
+    pending_ = true;
+  }
+  // The adversaries of at least the protagonist's version (the learner publishes them first; over DDS they may
+  // arrive later: the protagonist's weights wait in incoming_ meanwhile).
+  const auto v = static_cast<std::int64_t>(incoming_.policy_version);
+  for (int k = 0; k < num_adversaries_; ++k) {
+    rl::PolicyWeightsMessage& m = adversary_incoming_[static_cast<std::size_t>(k)];
+    if (!m.parameters.empty() && static_cast<std::int64_t>(m.policy_version) >= v) continue;
+    if (!weights_.wait_newer(rl::adversary_role(k), v - 1, timeout, m)) return false;
+  }
+  pending_ = false;
   if (accept(incoming_)) return true;
-  refused_version_ = static_cast<std::int64_t>(incoming_.policy_version);
+  refused_version_ = v;
   return false;
 }
 
@@ -185,9 +245,10 @@ void RolloutWorker::collect(rl::ExperienceBatchData& b) {
   b.terminated.assign(n, 0);
   b.truncated.assign(n, 0);
   b.last_observations.resize(static_cast<std::size_t>(E * obs_dim_));
-  b.adversary_index = -1;
-  b.adversary_actions.clear();
-  b.adversary_log_probs.clear();
+  b.adversary_index = num_adversaries_ == 1 ? 0 : -1;
+  b.adversary_actions.resize(num_adversaries_ > 0 ? n * static_cast<std::size_t>(adv_dim_) : 0);
+  b.adversary_log_probs.resize(num_adversaries_ > 0 ? n : 0);
+  b.adversary_indices.resize(num_adversaries_ > 1 ? n : 0);
   b.episodes.clear();
   for (auto& v : bootstrap_) v.clear();
 
@@ -204,6 +265,19 @@ void RolloutWorker::collect(rl::ExperienceBatchData& b) {
     const auto mean = ws_.mean();
     for (int e = 0; e < E; ++e) nn::sample_gaussian(mean.col(e), log_std, noise_, actions_.col(e));
     nn::gaussian_log_prob(mean, log_std, actions_, log_probs_);
+    if (num_adversaries_ > 0) {
+      // Each adversary's networks on every column, then each environment samples from its episode's adversary.
+      for (int k = 0; k < num_adversaries_; ++k) nn::forward_actor(*adversary_models_[static_cast<std::size_t>(k)], adversary_ws_[static_cast<std::size_t>(k)], z_);
+      for (int e = 0; e < E; ++e) {
+        const auto k = static_cast<std::size_t>(envs_[static_cast<std::size_t>(e)].adversary);
+        nn::sample_gaussian(adversary_ws_[k].mean().col(e), adversary_models_[k]->log_std(), noise_, adversary_actions_.col(e));
+      }
+      for (int k = 0; k < num_adversaries_; ++k) {
+        const auto i = static_cast<std::size_t>(k);
+        nn::gaussian_log_prob(adversary_ws_[i].mean(), adversary_models_[i]->log_std(), adversary_actions_,
+                              adversary_log_probs_[i]);
+      }
+    }
     const auto values = ws_.values();
     for (int e = 0; e < E; ++e) {
       Slot& s = envs_[static_cast<std::size_t>(e)];
@@ -213,6 +287,14 @@ void RolloutWorker::collect(rl::ExperienceBatchData& b) {
       b.log_probs[idx] = log_probs_[e];
       b.values[idx] = values[e];
       s.episode_actions.insert(s.episode_actions.end(), action.begin(), action.end());
+      if (num_adversaries_ > 0) {
+        const std::span<const float> adv(adversary_actions_.col(e).data(), static_cast<std::size_t>(adv_dim_));
+        std::memcpy(b.adversary_actions.data() + idx * adv_dim_, adv.data(), sizeof(float) * adv_dim_);
+        b.adversary_log_probs[idx] = adversary_log_probs_[static_cast<std::size_t>(s.adversary)][e];
+        if (num_adversaries_ > 1) b.adversary_indices[idx] = s.adversary;
+        s.episode_adversary_actions.insert(s.episode_adversary_actions.end(), adv.begin(), adv.end());
+        s.external->set_action(adv);
+      }
       const sim::StepResult r = s.env->step(action, s.obs);
       b.rewards[idx] = static_cast<float>(r.reward);
       s.episode_return += r.reward;
@@ -227,6 +309,7 @@ void RolloutWorker::collect(rl::ExperienceBatchData& b) {
         summary.length = s.episode_length;
         summary.outcome = std::string(sim::outcome_name(r.info.outcome));
         summary.disturbance_level = std::isnan(r.info.disturbance_level) ? -1.0 : r.info.disturbance_level;
+        summary.adversary_index = s.adversary;
         b.episodes.push_back(std::move(summary));
         start_episode(s);
       }
@@ -295,6 +378,8 @@ nn::Bytes RolloutWorker::save_state() const {
     w.put(s.stream_at_reset.state());
     w.put(static_cast<std::uint64_t>(s.episode_actions.size()));
     w.put_bytes(s.episode_actions.data(), sizeof(float) * s.episode_actions.size());
+    // With learned adversaries: theirs too (the episode's adversary replays from the stream).
+    if (num_adversaries_ > 0) w.put_bytes(s.episode_adversary_actions.data(), sizeof(float) * s.episode_adversary_actions.size());
   }
   w.put(nn::crc32c(w.out));
   return std::move(w.out);
@@ -327,12 +412,23 @@ void RolloutWorker::restore_state(nn::ByteView bytes) {
     std::vector<float> actions(r.get<std::uint64_t>());
     if (actions.size() % static_cast<std::size_t>(act_dim_) != 0) throw std::runtime_error("worker state: ragged actions");
     r.get_bytes(actions.data(), sizeof(float) * actions.size());
+    std::vector<float> adversary_actions(num_adversaries_ > 0 ? actions.size() / static_cast<std::size_t>(act_dim_) *
+                                                                    static_cast<std::size_t>(adv_dim_)
+                                                              : 0);
+    r.get_bytes(adversary_actions.data(), sizeof(float) * adversary_actions.size());
     // Replay: the same stream gives the same reset, the same actions the same episode (environments and
     // disturbance sources are deterministic given both).
     start_episode(s);
     for (std::size_t k = 0; k < actions.size(); k += static_cast<std::size_t>(act_dim_)) {
       const std::span<const float> a(actions.data() + k, static_cast<std::size_t>(act_dim_));
       s.episode_actions.insert(s.episode_actions.end(), a.begin(), a.end());
+      if (num_adversaries_ > 0) {
+        const std::size_t step = k / static_cast<std::size_t>(act_dim_);
+        const std::span<const float> d(adversary_actions.data() + step * static_cast<std::size_t>(adv_dim_),
+                                       static_cast<std::size_t>(adv_dim_));
+        s.episode_adversary_actions.insert(s.episode_adversary_actions.end(), d.begin(), d.end());
+        s.external->set_action(d);
+      }
       const sim::StepResult res = s.env->step(a, s.obs);
       s.episode_return += res.reward;
       ++s.episode_length;

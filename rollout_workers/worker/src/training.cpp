@@ -27,6 +27,7 @@ std::vector<sim::DisturbanceKind> allowed_kinds(const std::string& algorithm) {
   using K = sim::DisturbanceKind;
   if (algorithm == "ppo") return {K::none};
   if (algorithm == "ppo_random") return {K::random};
+  if (algorithm == "rarl" || algorithm == "rap") return {K::external};
   return {K::hj_boltzmann, K::hj, K::hj_attacker};  // hjarl
 }
 
@@ -34,6 +35,7 @@ std::vector<sim::DisturbanceKind> allowed_kinds(const std::string& algorithm) {
 std::string default_disturbance(const std::string& algorithm, const std::string& task) {
   if (algorithm == "ppo") return "{kind: none}";
   if (algorithm == "ppo_random") return "{kind: random}";
+  if (algorithm == "rarl" || algorithm == "rap") return "{kind: external}";
   if (task == "reach_avoid_sig") return "{kind: hj_attacker, value_function_1v1: sig_1v1, value_function_1v0: sig_1v0}";
   if (task == "reach_avoid_dubins") return "{kind: hj_attacker, value_function_1v0: dubins_1v0}";
   return {};  // the quadrotor's and the pendulum's level sets must be named
@@ -62,7 +64,7 @@ TrainConfig read_train_config(const config::Document& doc_in) {
   c.solve_config = run.get<std::string>("solve_config", c.solve_config);
   c.resend_after_seconds = run.get_in_range("resend_after_seconds", 0.0, 1e9, 0.0);
 
-  l.algorithm = root.get_enum("algorithm", {"ppo", "ppo_random", "hjarl"});
+  l.algorithm = root.get_enum("algorithm", {"ppo", "ppo_random", "hjarl", "rarl", "rap"});
 
   {
     const config::Node task = root.child("task");
@@ -130,6 +132,39 @@ TrainConfig read_train_config(const config::Document& doc_in) {
     p.target_kl = ppo->get_in_range("target_kl", 0.0, 1e9, p.target_kl);
     p.target_kl_factor = ppo->get_in_range("target_kl_factor", 1e-9, 1e9, p.target_kl_factor);
     p.adam_eps = ppo->get_in_range("adam_eps", 0.0, 1.0, p.adam_eps);
+  }
+
+  // RARL/RAP: the adversaries (defaults: the protagonist's architecture and PPO settings; RAP 2 of them).
+  const bool learned = l.algorithm == "rarl" || l.algorithm == "rap";
+  if (const auto adv = root.optional_child("adversary"); adv && !learned) {
+    adv->fail("only algorithms rarl and rap train adversaries");
+  }
+  if (learned) {
+    rl::AdversaryConfig& a = l.adversary;
+    a.network = l.network;
+    a.network.act_dim = spec.adversary.disturbance.dim();
+    a.log_std_init = l.log_std_init;
+    a.ppo = l.ppo;
+    a.count = l.algorithm == "rarl" ? 1 : 2;
+    if (const auto adv = root.optional_child("adversary")) {
+      if (l.algorithm == "rap") {
+        a.count = adv->get_in_range("count", 1, 1024, 2);
+      } else if (adv->has("count")) {
+        if (adv->get<int>("count") != 1) adv->at("count").fail("rarl trains exactly one adversary (rap: a population)");
+      }
+      a.protagonist_updates = adv->get_in_range("protagonist_updates", 1, 1 << 20, a.protagonist_updates);
+      a.adversary_updates = adv->get_in_range("adversary_updates", 1, 1 << 20, a.adversary_updates);
+      a.network.actor_hidden = adv->get<std::vector<std::int64_t>>("actor_hidden", a.network.actor_hidden);
+      a.network.critic_hidden = adv->get<std::vector<std::int64_t>>("critic_hidden", a.network.critic_hidden);
+      for (const char* key : {"actor_hidden", "critic_hidden"}) {
+        for (auto w : key == std::string("actor_hidden") ? a.network.actor_hidden : a.network.critic_hidden) {
+          if (w < 1) adv->at(key).fail("widths must be positive");
+        }
+      }
+      a.log_std_init = adv->get_in_range("log_std_init", -20.0, 5.0, a.log_std_init);
+      a.ppo.learning_rate = adv->get_in_range("learning_rate", 0.0, 1.0, a.ppo.learning_rate);
+      a.ppo.critic_learning_rate = adv->get_in_range("critic_learning_rate", 0.0, 1.0, a.ppo.critic_learning_rate);
+    }
   }
 
   if (const auto eval = root.optional_child("evaluation")) {
@@ -245,6 +280,32 @@ void export_policy(const fs::path& dir, const TrainConfig& config, const rl::Lea
   };
   const std::string text = manifest.dump(2) + "\n";
   rl::write_file_atomically(dir / "manifest.json", {reinterpret_cast<const std::uint8_t*>(text.data()), text.size()});
+
+  // RARL/RAP: each adversary in adversaries/<k>/, its action in [-1, 1]^k scaled to the disturbance bound.
+  for (int k = 0; k < learner.num_adversaries(); ++k) {
+    const fs::path adir = dir / "adversaries" / std::to_string(k);
+    fs::create_directories(adir);
+    rl::write_file_atomically(adir / "policy.hjnn", nn::save_parameters(learner.adversary_model(k)));
+    const nlohmann::json adv = {
+        {"format", "hjarl-adversary"},
+        {"format_version", 1},
+        {"run", config.name},
+        {"algorithm", config.learner.algorithm},
+        {"task", config.task.name},
+        {"role", rl::adversary_role(k)},
+        {"policy_version", learner.version()},
+        {"observation_names", spec.observation.names},
+        {"disturbance_names", spec.adversary.disturbance.names},
+        {"disturbance_high", spec.adversary.disturbance.high},
+        {"action_low", std::vector<double>(static_cast<std::size_t>(spec.adversary.disturbance.dim()), -1.0)},
+        {"action_high", std::vector<double>(static_cast<std::size_t>(spec.adversary.disturbance.dim()), 1.0)},
+        {"parameters", "policy.hjnn"},
+        {"observation_normalizer", normalised ? nlohmann::json("../../observation_normalizer.hjnn") : nlohmann::json(nullptr)},
+        {"deterministic_action", "clip(mean, -1, 1) x disturbance_high (ExternalDisturbance)"},
+    };
+    const std::string atext = adv.dump(2) + "\n";
+    rl::write_file_atomically(adir / "manifest.json", {reinterpret_cast<const std::uint8_t*>(atext.data()), atext.size()});
+  }
 }
 
 // ---- the all-in-one run ----
@@ -342,6 +403,7 @@ TrainResult train_in_process(const TrainConfig& config, const std::optional<fs::
     wc.run_id = lc.run_id;
     wc.observation_clip = lc.observation_clip;
     wc.resend_after_seconds = config.resend_after_seconds;
+    wc.adversaries = lc.adversary.count;
     workers.push_back(std::make_unique<RolloutWorker>(wc, config.task, resolver, weights, queue));
   }
 

@@ -77,12 +77,19 @@ struct ExperienceBatchData {
   std::vector<std::uint8_t> truncated;   // env_count x steps
   std::vector<float> bootstrap_observations;  // one raw s'_t per truncated step, env-major order, for V(s_T)
   std::vector<float> last_observations;       // env_count x observation_dim: where each environment goes on
-  std::int32_t adversary_index = -1;          // which adversary acted (RARL 0, RAP k), -1 when none
-  std::vector<float> adversary_actions;       // env_count x steps x adversary action dim, when an adversary learns
-  std::vector<float> adversary_log_probs;
+  std::int32_t adversary_index = -1;          // which adversary acted (RARL 0, RAP k) when one adversary acted in
+                                              // every step; -1 when none or, with adversary_indices, when several did
+  std::vector<float> adversary_actions;       // env_count x steps x adversary action dim, when an adversary learns:
+                                              // the sampled action in [-1, 1]^k before ExternalDisturbance clips it
+  std::vector<float> adversary_log_probs;     // env_count x steps: log pi_adv(a_adv,t | s_t) of the acting adversary
+  // env_count x steps: the adversary that acted in each step (RAP draws one per episode); empty: adversary_index
+  // acted in every step. Not in the IDL yet: over DDS only single-adversary batches (RARL) travel.
+  std::vector<std::int32_t> adversary_indices;
   std::vector<EpisodeSummaryData> episodes;   // episodes that ended inside this batch
 
   std::size_t num_samples() const { return static_cast<std::size_t>(env_count) * steps; }
+  // The adversary that acted in sample i (adversary_indices[i], else adversary_index).
+  std::int32_t adversary_at(std::size_t i) const { return adversary_indices.empty() ? adversary_index : adversary_indices[i]; }
   // Empty when every array has the size the counts imply and the flags are 0/1; otherwise what is wrong,
   // e.g. "log_probs has 7 entries, expected 8 (env_count 2 x steps 4)".
   std::string check_shape() const;

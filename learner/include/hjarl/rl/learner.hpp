@@ -21,11 +21,24 @@
 // renamed, and only then named by checkpoint_dir/latest (itself replaced by rename), so a crash leaves either
 // the previous or the new checkpoint, never a torn one. resume() restores all of it: with the same seeds and
 // worker count the continued run computes exactly what the uninterrupted one would have.
+//
+// RARL and RAP (REFERENCE.md 4; AdversaryConfig): besides the protagonist the learner keeps K adversary networks
+// (RARL K = 1, RAP a population of K), published as roles adversary_role(k) with the protagonist's version. The
+// adversary's action drives the task's ExternalDisturbance (the worker samples it from the same observation the
+// protagonist reads) and its reward is -r (the protagonist's reward after reward_scale and normalisation, negated).
+// Updates alternate: protagonist_updates updates train only the protagonist, then adversary_updates updates train
+// only the adversaries (trains_protagonist()); the side not trained keeps its parameters and optimiser state bit
+// for bit. In an adversary update adversary k runs PPO on the steps it acted in (RAP draws one adversary per
+// episode, so those are the steps of its own episodes): its critic values every step of the T x E batch (the
+// learner recomputes V_k(s_t), the batch does not carry it), GAE runs over the whole layout (episodes of other
+// adversaries are separated from k's by their ends, whose flags stop GAE), and PPO takes k's samples only, with
+// minibatches of about the configured size. Checkpoints add every adversary's parameters and both Adam states.
 #include <chrono>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
 #include <map>
+#include <memory>
 #include <random>
 #include <string>
 #include <vector>
@@ -37,8 +50,18 @@
 
 namespace hjarl::rl {
 
-// The training algorithms of the paper that need no adversary network (RARL and RAP add adversary roles).
-inline constexpr std::string_view kAlgorithms[] = {"ppo", "ppo_random", "hjarl"};
+// The training algorithms of the paper; rarl and rap train adversary networks (AdversaryConfig).
+inline constexpr std::string_view kAlgorithms[] = {"ppo", "ppo_random", "hjarl", "rarl", "rap"};
+
+// The learned adversaries of RARL (count 1) and RAP (a population of count, REFERENCE.md 4: 2 in the authors' runs).
+struct AdversaryConfig {
+  int count = 0;                  // 0: no adversary (ppo, ppo_random, hjarl); rarl: 1; rap: >= 1
+  nn::ActorCriticSpec network;    // obs_dim: the task's observation; act_dim: its disturbance dimension
+  double log_std_init = 0.0;
+  PpoConfig ppo;                  // the adversaries' PPO settings (read_train_config: the protagonist's, own rates)
+  int protagonist_updates = 10;   // alternation: this many protagonist-only updates, then
+  int adversary_updates = 10;     // this many adversary-only updates, and again (REFERENCE.md 4: 10 and 10)
+};
 
 struct LearnerConfig {
   std::string algorithm = "ppo";     // one of kAlgorithms; names the run in stats, decides nothing here
@@ -51,6 +74,7 @@ struct LearnerConfig {
   nn::ActorCriticSpec network;       // obs_dim and act_dim are the task's
   double log_std_init = 0.0;         // CleanRL 0; the paper's quadrotor -0.5
   PpoConfig ppo;
+  AdversaryConfig adversary;            // rarl, rap
   bool normalize_observations = false;  // running mean/std of observations (travels with the weights)
   double observation_clip = 10.0;
   double reward_scale = 1.0;            // rewards are multiplied by this before the PPO update
@@ -64,6 +88,12 @@ struct LearnerConfig {
 
   std::int64_t steps_per_update() const { return num_envs * num_steps; }
   std::int64_t num_updates() const { return total_steps / steps_per_update(); }
+  // Whether update number `update` (0-based) trains the protagonist; otherwise it trains the adversaries. Always
+  // true without adversaries.
+  bool trains_protagonist(std::int64_t update) const {
+    if (adversary.count == 0) return true;
+    return update % (adversary.protagonist_updates + adversary.adversary_updates) < adversary.protagonist_updates;
+  }
   // Throws std::invalid_argument naming the first field out of range.
   void validate() const;
 };
@@ -105,6 +135,14 @@ class Learner {
 
   const LearnerConfig& config() const { return config_; }
   const nn::ActorCritic<float>& model() const { return model_; }
+  // The minibatch-shuffling engine (shared by every network's PPO), for tests that redo an update by hand.
+  const std::mt19937_64& shuffle_engine() const { return rng_; }
+  int num_adversaries() const { return static_cast<int>(adversaries_.size()); }
+  const nn::ActorCritic<float>& adversary_model(int k) const { return adversaries_.at(static_cast<std::size_t>(k))->model; }
+  const PpoOptimiser<float>& optimiser() const { return optimiser_; }
+  const PpoOptimiser<float>& adversary_optimiser(int k) const {
+    return adversaries_.at(static_cast<std::size_t>(k))->optimiser;
+  }
   const RunningMeanStd& observation_statistics() const { return obs_rms_; }
   std::uint64_t version() const { return version_; }
   std::int64_t updates() const { return update_; }
@@ -115,13 +153,29 @@ class Learner {
   const LearnerStatsData& last_stats() const { return last_stats_; }
   // The weights message of the current version (what publish_weights() sends).
   PolicyWeightsMessage weights_message() const;
+  // Adversary k's weights message of the current version (role adversary_role(k)).
+  PolicyWeightsMessage adversary_weights_message(int k) const;
 
  private:
   // Why a batch is not used; empty when it is usable.
   std::string reject_reason(const ExperienceBatchData& batch) const;
   void fill_buffer(const std::vector<ExperienceBatchData>& batches);
-  void fill_stats(const PpoStats& ppo, const std::vector<ExperienceBatchData>& batches, double wait_seconds,
-                  double update_seconds, double lag_sum, std::int64_t lag_count, const LearningRates& rates);
+  // Adversary k's buffer from the protagonist's (filled) and the batches; its critic values every step.
+  void fill_adversary_buffer(int k, const std::vector<ExperienceBatchData>& batches);
+  // PPO on adversary k's own samples; appends its losses ("adversary/<k>/...") to `losses`.
+  void update_adversary(int k, std::vector<NamedValue>& losses);
+  void fill_stats(const PpoStats* ppo, std::vector<NamedValue> adversary_losses,
+                  const std::vector<ExperienceBatchData>& batches, double wait_seconds, double update_seconds,
+                  double lag_sum, std::int64_t lag_count, const LearningRates& rates);
+
+  struct Adversary {
+    Adversary(const AdversaryConfig& config, Index num_steps, Index num_envs, std::uint64_t seed);
+    nn::ActorCritic<float> model;
+    PpoOptimiser<float> optimiser;
+    RolloutBuffer<float> buffer;     // T x E, every step (GAE over the whole layout)
+    PpoWorkspace<float> workspace;   // for a batch of all T x E samples
+    nn::ActorCriticWorkspace<float> critic_ws;
+  };
 
   LearnerConfig config_;
   WeightsPublisher& weights_;
@@ -137,6 +191,10 @@ class Learner {
   RunningMeanStd obs_rms_;
   RewardScaler reward_scaler_;
   nn::Matrix<float> raw_obs_;  // the batch's raw observations (obs_dim x E T), for the statistics
+  nn::Matrix<float> bootstrap_obs_;      // normalised observations whose value bootstraps a step (fill_buffer)
+  std::vector<Index> bootstrap_cols_;    // the buffer column each bootstraps
+  std::vector<std::int32_t> sample_adversary_;  // per buffer column: the adversary that acted (-1: none)
+  std::vector<std::unique_ptr<Adversary>> adversaries_;
 
   std::uint64_t version_ = 0;
   std::int64_t update_ = 0;

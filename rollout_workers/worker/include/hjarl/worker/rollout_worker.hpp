@@ -21,6 +21,14 @@
 // since; restoring replays them (save_state / restore_state). VectorEnvironment could take over once it can
 // save and restore its environments.
 //
+// Learned adversaries (RARL, RAP; task disturbance kind `external`): the worker also follows the weights of roles
+// adversary_role(0 .. K-1) (at least the protagonist's version) and, each step, samples adversary k's action
+// a_adv ~ N(mu_k(z_t), sigma_k) from the same normalised observation, sets it on the environment's
+// ExternalDisturbance (which clips it to [-1, 1]^k and scales it to the task's bound: the game's attacker
+// velocity) and records a_adv, log pi_k(a_adv | s_t) and k in the batch. Which adversary acts is drawn per
+// episode, uniformly over the K, from the environment's own stream right after its reset (RARL: always 0, no
+// draw), so the draw is reproducible and replays with the episode.
+//
 // Synchronous mode (wait_for_new_weights, the default): after a batch the worker waits for a newer version
 // before acting again, so every batch is on-policy and a run is reproducible from its seed; a worker that waits
 // longer than resend_after_seconds (when > 0) acts again with the weights it has (the learner then counts that
@@ -40,6 +48,7 @@
 #include "hjarl/rl/channels.hpp"
 #include "hjarl/rl/running_mean_std.hpp"
 #include "hjarl/sim/environment.hpp"
+#include "hjarl/sim/external_disturbance.hpp"
 #include "hjarl/sim/random.hpp"
 #include "hjarl/sim/task_config.hpp"
 
@@ -56,6 +65,7 @@ struct RolloutWorkerConfig {
   double resend_after_seconds = 0;  // > 0: act again with the old weights after waiting this long
   std::chrono::milliseconds poll{100};          // how often blocked calls check the stop flag
   std::chrono::milliseconds send_timeout{100};  // per attempt; the worker retries until sent or stopped
+  int adversaries = 0;              // K learned adversaries (task disturbance `external`); 0 there means 1
 
   std::string sender_id() const { return "worker/" + std::to_string(worker_index); }
   // The run-wide index of this worker's environment e (its random stream).
@@ -75,6 +85,11 @@ class RolloutWorker {
   const sim::EnvSpec& spec() const { return envs_.front().env->spec(); }
   // -1 before the first weights.
   std::int64_t policy_version() const { return version_; }
+  int num_adversaries() const { return num_adversaries_; }
+  // The adversary acting in environment e's current episode (-1 without adversaries).
+  int episode_adversary(int e) const { return envs_.at(static_cast<std::size_t>(e)).adversary; }
+  // Adversary k's networks once weights arrived (nullptr before).
+  const nn::ActorCritic<float>* adversary_model(int k) const { return adversary_models_.at(static_cast<std::size_t>(k)).get(); }
   std::uint64_t batches_sent() const { return batch_sequence_; }
   // Seconds spent in collect() (acting and stepping the environments) since construction.
   double sampling_seconds() const { return sampling_seconds_.load(); }
@@ -104,12 +119,19 @@ class RolloutWorker {
     sim::RandomStream stream;           // the environment's stream, as it is now
     sim::RandomStream stream_at_reset;  // as it was just before the current episode's reset
     std::vector<float> episode_actions; // actions since that reset (the replay)
+    sim::ExternalDisturbance* external = nullptr;  // the learned adversary's hook (kind external)
+    int adversary = -1;                 // which adversary acts this episode
+    std::vector<float> episode_adversary_actions;  // its actions since the reset (the replay)
     double episode_return = 0.0;
     std::uint32_t episode_length = 0;
     std::vector<float> obs;             // s_t, raw
   };
   void start_episode(Slot& slot);
   bool accept(const rl::PolicyWeightsMessage& weights);
+  // Loads `w` into `model` (building it on first use), checking run, dimensions and finiteness; on failure
+  // restores `accepted` and returns why (empty on success).
+  std::string load_weights(const rl::PolicyWeightsMessage& w, std::unique_ptr<nn::ActorCritic<float>>& model,
+                           nn::Bytes& accepted, int act_dim);
 
   RolloutWorkerConfig config_;
   sim::TaskConfig task_;
@@ -129,6 +151,15 @@ class RolloutWorker {
   std::int64_t refused_version_ = -1;  // the newest version refused: not asked for again
   std::mt19937_64 noise_;              // action noise eps
   std::uint64_t batch_sequence_ = 0;
+  bool pending_ = false;               // incoming_ holds a protagonist version waiting for its adversaries
+
+  int num_adversaries_ = 0, adv_dim_ = 0;
+  std::vector<std::unique_ptr<nn::ActorCritic<float>>> adversary_models_;
+  std::vector<nn::ActorCriticWorkspace<float>> adversary_ws_;
+  std::vector<rl::PolicyWeightsMessage> adversary_incoming_;
+  std::vector<nn::Bytes> adversary_accepted_;
+  nn::Matrix<float> adversary_actions_;  // adv_dim x E
+  std::vector<nn::Vector<float>> adversary_log_probs_;  // per adversary, E (columns of other adversaries unused)
   std::atomic<double> sampling_seconds_{0.0};
 
   // Per-step buffers (obs_dim x E, act_dim x E, E).

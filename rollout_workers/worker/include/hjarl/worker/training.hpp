@@ -8,13 +8,17 @@
 //   run:        name, seed, total_steps, workers, output_dir, overwrite, checkpoint_every, keep_checkpoints, queue_capacity,
 //               value_function_dir (results/value_functions), solve_config (configs/sig_game.yaml, named in the
 //               error when a value function is missing), resend_after_seconds
-//   algorithm:  ppo | ppo_random | hjarl (decides the default disturbance: none, random, the task's HJ one)
+//   algorithm:  ppo | ppo_random | hjarl | rarl | rap (decides the default disturbance: none, random, the task's HJ
+//               one, external for rarl and rap)
 //   task:       hjarl_sim's task section (task_config.hpp) without `seed` (run.seed is the one seed); without a
 //               disturbance section the algorithm's default is used
 //   rollout:    num_envs (over all workers; a multiple of run.workers), num_steps
 //   policy:     actor_hidden, critic_hidden, activation (tanh | relu), log_std_init, normalize_observations,
 //               observation_clip, normalize_rewards, reward_scale
 //   ppo:        PpoConfig's fields by their names (learning_rate, ..., target_kl_factor, adam_eps)
+//   adversary:  rarl and rap only (rl::AdversaryConfig): count (rap, default 2; rarl 1), protagonist_updates (10),
+//               adversary_updates (10), actor_hidden, critic_hidden, log_std_init (default: the policy's),
+//               learning_rate, critic_learning_rate (default: ppo's)
 //   evaluation: episodes (0: none), seed (the deterministic policy against the training task's disturbance)
 //   stats:      level_edges
 #include <atomic>
@@ -75,7 +79,8 @@ EvaluationResult evaluate_policy(const sim::TaskConfig& task, sim::ValueFunction
                                  double observation_clip, int episodes, std::uint64_t seed);
 
 // Writes dir/policy.hjnn (hjarl_nn parameters), dir/observation_normalizer.hjnn (when normalising) and
-// dir/manifest.json (task, dims, action bounds, version, steps, files), each atomically.
+// dir/manifest.json (task, dims, action bounds, version, steps, files), each atomically; with adversaries (rarl,
+// rap) also dir/adversaries/<k>/{policy.hjnn, manifest.json}.
 void export_policy(const std::filesystem::path& dir, const TrainConfig& config, const rl::Learner& learner);
 
 struct TrainResult {
