@@ -1,20 +1,50 @@
 // hjarl-bridge: plays the Dubins reach-avoid game with two ROS 2 robots (TurtleBot3 Burgers or hjarl-tb3-sim)
 // over plain DDS. Parses the CLI, builds the BridgeApp and routes SIGINT/SIGTERM to stop(); the app sends zero
 // velocity on every exit path.
+#include <algorithm>
 #include <csignal>
 #include <iostream>
 
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
 #include "hjarl/bridge/bridge_app.hpp"
 #include "hjarl/bridge/cli_parsing.hpp"
+#include "hjarl/common/config.hpp"
 
 namespace {
 hjarl::bridge::BridgeApp* g_app = nullptr;
 extern "C" void on_signal(int) {
   if (g_app) g_app->stop();
+}
+
+// Feeds the `bridge:` map of a YAML file into the options not given on the command line, through CLI11's own
+// conversions (so a YAML value is checked exactly as the flag would be). Unknown keys are errors.
+void apply_config(CLI::App& cli, const std::string& path) {
+  auto doc = hjarl::config::load_file(path);
+  const auto bridge = doc.root().child("bridge");
+  for (CLI::Option* opt : cli.get_options()) {
+    std::string key = opt->get_single_name();
+    if (key == "help" || key == "config" || key == "dry-run") continue;
+    std::replace(key.begin(), key.end(), '-', '_');
+    if (!bridge.has(key) || opt->count() > 0) continue;  // absent, or the command line wins
+    const auto node = bridge.at(key);
+    std::string value;
+    if (node.is_sequence()) {
+      for (double v : node.as<std::vector<double>>()) value += (value.empty() ? "" : ",") + CLI::detail::to_string(v);
+    } else {
+      value = node.as<std::string>();
+    }
+    try {
+      opt->add_result(value);
+      opt->run_callback();
+    } catch (const CLI::Error& e) {
+      throw std::invalid_argument(path + ": bridge." + key + ": " + e.what());
+    }
+  }
+  doc.check_all_used();
 }
 
 hjarl::bridge::ArenaFrame frame_from(const std::string& flag, const std::string& text) {
@@ -65,11 +95,22 @@ int main(int argc, char** argv) {
   cli.add_option("--pause", o.pause_between_games, "s of zero commands between games")->capture_default_str();
   cli.add_option("--start-timeout", o.start_timeout, "s to wait for both robots' odometry")->capture_default_str();
   cli.add_option("--rate", o.rate, "control rate, Hz")->capture_default_str();
+  std::string config_path;
+  bool dry_run = false;
+  cli.add_option("--config", config_path,
+                 "YAML file with a `bridge:` map of these options, keys as the flags with '_' (defender_ns, turn_rate, "
+                 "arena: [x, y, rot], ...); flags on the command line win");
+  cli.add_flag("--dry-run", dry_run, "print the effective options as JSON and exit before any DDS entity exists");
   CLI11_PARSE(cli, argc, argv);
   // stdout carries the JSON lines; every log line goes to stderr.
   spdlog::set_default_logger(spdlog::stderr_color_mt("hjarl-bridge"));
 
   try {
+    if (!config_path.empty()) apply_config(cli, config_path);
+    if (!defender_frame.empty() && !defender_start.empty())
+      throw std::invalid_argument("defender_frame and defender_start both given: they set the same frame");
+    if (!attacker_frame.empty() && !attacker_start.empty())
+      throw std::invalid_argument("attacker_frame and attacker_start both given: they set the same frame");
     o.domain_id = resolve_domain_id(domain);
     o.transport = hjarl::dds::transport_from_string(transport);
     o.defender_frame = o.attacker_frame = frame_from("--arena", arena);
@@ -111,6 +152,34 @@ int main(int argc, char** argv) {
     }
     if (!(o.start_tolerance_xy > 0 && o.start_tolerance_heading > 0))
       throw std::invalid_argument("--start-tolerance and --start-heading-tolerance must be > 0");
+    if (dry_run) {
+      const auto frame = [](const ArenaFrame& f) { return nlohmann::json{f.origin_x, f.origin_y, f.rotation}; };
+      std::vector<nlohmann::json> dest;
+      for (const auto& r : o.game.game.destinations) dest.push_back({r.x_min, r.x_max, r.y_min, r.y_max});
+      std::cout << nlohmann::json{{"domain", o.domain_id},
+                                  {"defender_ns", o.defender_ns},
+                                  {"attacker_ns", o.attacker_ns},
+                                  {"defender", o.defender},
+                                  {"attacker", o.attacker},
+                                  {"value_function", o.value_function.string()},
+                                  {"defender_frame", frame(o.defender_frame)},
+                                  {"attacker_frame", frame(o.attacker_frame)},
+                                  {"speed", o.game.game.speed},
+                                  {"turn_rate", o.game.defender_limits.max_angular},
+                                  {"attacker_turn_rate", o.game.attacker_limits.max_angular},
+                                  {"capture_radius", o.game.game.capture_radius},
+                                  {"time_limit", o.game.game.max_steps * o.game.game.dt},
+                                  {"destinations", dest},
+                                  {"stale_after", o.game.safety.stale_after},
+                                  {"estop_topic", o.estop_topic},
+                                  {"log", o.log_path.string()},
+                                  {"games", o.starts.empty() ? o.games : static_cast<int>(o.starts.size())},
+                                  {"starts", o.starts.size()},
+                                  {"rate", o.rate}}
+                       .dump()
+                << std::endl;
+      return 0;
+    }
     BridgeApp app(o);
     g_app = &app;
     std::signal(SIGINT, on_signal);

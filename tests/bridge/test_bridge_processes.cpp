@@ -435,3 +435,34 @@ value_functions:
   std::filesystem::remove_all(dir);
   std::filesystem::remove_all(vf_dir);
 }
+
+// --config: the shipped YAML fills every option not on the command line (the command line wins), through the
+// same conversions as the flags; unknown keys and bad values are refused naming the file and key.
+TEST(BridgeConfig, YamlFileWithCommandLineOverrides) {
+  const std::string cfg = std::string(HJARL_SOURCE_DIR) + "/configs/bridge/tb3_game.yaml";
+  ChildProcess ok("hjarl-bridge", {"--config", cfg, "--turn-rate", "0.8", "--attacker-ns", "robot_b", "--dry-run"},
+                  tmp("config.err"));
+  ASSERT_EQ(ok.wait_exit(10s), 0) << ok.stderr_text();
+  const auto j = nlohmann::json::parse(ok.read_line(2s));
+  EXPECT_EQ(j["defender_ns"], "tb3_0");      // from the file
+  EXPECT_EQ(j["attacker_ns"], "robot_b");    // the command line wins
+  EXPECT_DOUBLE_EQ(j["turn_rate"].get<double>(), 0.8);
+  EXPECT_EQ(j["attacker"], "hj");
+  EXPECT_EQ(j["log"], "results/robot_games.jsonl");
+  // attacker_start [-0.9, 0.2, 0]: the odometry frame's origin is the arena point (-0.9, 0.2), so the arena
+  // centre sits at (0.9, -0.2) of that frame.
+  EXPECT_NEAR(j["attacker_frame"][0].get<double>(), 0.9, 1e-12);
+  EXPECT_NEAR(j["attacker_frame"][1].get<double>(), -0.2, 1e-12);
+
+  const std::string bad = tmp("bad.yaml");
+  std::ofstream(bad) << "bridge:\n  turn_rat: 1.0\n";
+  ChildProcess typo("hjarl-bridge", {"--config", bad, "--dry-run"}, tmp("bad.err"));
+  EXPECT_EQ(typo.wait_exit(10s), 1);
+  EXPECT_NE(typo.stderr_text().find("bridge.turn_rat: unknown key (did you mean \"turn_rate\"?)"), std::string::npos)
+      << typo.stderr_text();
+  std::ofstream(bad) << "bridge:\n  turn_rate: 3.0\n";
+  ChildProcess high("hjarl-bridge", {"--config", bad, "--dry-run"}, tmp("bad.err"));
+  EXPECT_EQ(high.wait_exit(10s), 1);
+  EXPECT_NE(high.stderr_text().find("--turn-rate 3: must be in (0, 2.84]"), std::string::npos) << high.stderr_text();
+  std::filesystem::remove(bad);
+}
