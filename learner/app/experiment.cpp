@@ -57,6 +57,18 @@ std::string git_revision() {
   return s;
 }
 
+// Whether the working tree has uncommitted changes to tracked files (`git status --porcelain -uno`); null when
+// git cannot tell.
+json git_dirty() {
+  FILE* p = ::popen("git status --porcelain -uno 2>/dev/null", "r");
+  if (!p) return nullptr;
+  char buf[256];
+  bool any = false;
+  while (std::fgets(buf, sizeof buf, p)) any = true;
+  if (::pclose(p) != 0) return nullptr;
+  return any;
+}
+
 json read_json_file(const fs::path& p) {
   std::ifstream in(p);
   if (!in) return nullptr;
@@ -118,6 +130,7 @@ int run_reach_avoid_sig(const SigOptions& o, const std::string& command, const s
   e["experiment"] = "reach-avoid-sig";
   e["command"] = command;
   e["git_revision"] = git_revision();
+  e["git_dirty"] = e["git_revision"] == "unknown" ? json(nullptr) : git_dirty();
   e["started"] = utc_now();
   e["steps"] = o.steps;
   e["seed"] = o.seed;

@@ -66,6 +66,7 @@ nlohmann::json hand_made_experiment() {
   json e;
   e["experiment"] = "reach-avoid-sig";
   e["git_revision"] = "0123456789abcdef0123456789abcdef01234567";
+  e["git_dirty"] = false;
   e["started"] = "2026-12-12T12:00:00Z";
   e["wall_seconds"] = 42.5;
   e["steps"] = 1000;
@@ -142,7 +143,7 @@ TEST(ExperimentReport, TableAcceptanceAndRecordFromHandMadeJson) {
                         "| paper, HJARL | 0.959 | 0.832 | 0.615 |", "| paper, RAP | 0.958 | 0.828 | 0.611 |",
                         "| paper, RARL | 0.919 | 0.598 | 0.405 |", "**FAIL**", "**not passed**",
                         "RARL: not available (no config configs/train/sig_rarl.yaml)",
-                        "0123456789abcdef0123456789abcdef01234567", "![capture maps](capture_maps.png)",
+                        "0123456789abcdef0123456789abcdef01234567` (clean)", "![capture maps](capture_maps.png)",
                         "![critic maps](critic_maps.png)", "1000 steps per method, seed 7", "| reused |"}) {
     EXPECT_NE(md.find(s), std::string::npos) << "missing: " << s << "\n" << md;
   }

@@ -288,7 +288,11 @@ std::string render_sig_report(const nlohmann::json& e) {
   }
 
   md << "## Record\n\n";
-  md << "- git revision: `" << e.value("git_revision", std::string("unknown")) << "`\n";
+  md << "- git revision: `" << e.value("git_revision", std::string("unknown")) << "`";
+  if (e.contains("git_dirty") && e["git_dirty"].is_boolean()) {
+    md << (e["git_dirty"].get<bool>() ? " (with uncommitted changes to tracked files in the working tree)" : " (clean)");
+  }
+  md << "\n";
   md << "- started: " << e.value("started", std::string("?")) << ", wall time " << fmt3(e, "wall_seconds") << " s\n";
   md << "- budget: " << steps << " steps per method, seed " << e.value("seed", 0ULL) << ", value functions `"
      << e.value("value_functions", std::string("?")) << "`\n\n";

@@ -5,7 +5,7 @@
 // alone so the report can be rebuilt (and tested) without training.
 //
 // experiment.json (the record the report is rendered from):
-//   {"experiment": "reach-avoid-sig", "git_revision", "started", "wall_seconds", "steps", "seed",
+//   {"experiment": "reach-avoid-sig", "git_revision", "git_dirty", "started", "wall_seconds", "steps", "seed",
 //    "lattice_points", "value_functions", "command",
 //    "defender_positions": [[0.5, 0], [0, 0], [-0.5, -0.5]],
 //    "methods": [{"name": "hj_defender" | "hjarl" | ..., "label", "reference": bool, "available": bool,
