@@ -32,3 +32,6 @@ hjarl_test_suite(test_service service hjarl_value_service)
 add_dependencies(test_service hjarl-solver)
 hjarl_test_suite(test_channels channels hjarl_channels_dds)
 add_dependencies(test_channels hjarl-monitor hjarl-learner hjarl-worker)
+if(TARGET test_eval)
+  add_dependencies(test_eval hjarl hjarl-eval)  # the CLI tests run both
+endif()
