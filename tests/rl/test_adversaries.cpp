@@ -293,9 +293,10 @@ TEST(Adversaries, BatchesWithoutValidAdversaryDataAreRejected) {
   no_actions.adversary_log_probs.clear();
   rig.send(std::move(no_actions));
   rig.send(make_batch("worker/0", 1, 0, 3, 1, {0, 5, 0}));  // adversary 5 of 2
-  rig.send(make_batch("worker/0", 2, 0, 3, 1, {0, 1, 1}));
+  rig.send(make_batch("worker/0", 2, 0, 3, 1));             // no per-step indices in a population run
+  rig.send(make_batch("worker/0", 3, 0, 3, 1, {0, 1, 1}));
   ASSERT_TRUE(rig.learner.update());
-  EXPECT_EQ(rig.learner.rejected_batches(), 2u);
+  EXPECT_EQ(rig.learner.rejected_batches(), 3u);
 }
 
 fs::path fresh_dir(const std::string& name) {

@@ -131,7 +131,18 @@ TEST(TrainingAdversaries, TinyRarlAndRapRunsOnTheGameTrainBothSides) {
   EXPECT_EQ(rc.learner.adversary.count, 1);
   EXPECT_EQ(rc.learner.adversary.network.act_dim, 2);
   EXPECT_EQ(rc.learner.adversary.network.actor_hidden, (std::vector<std::int64_t>{16, 16}));  // the protagonist's
-  check_smoke(train_in_process(rc, std::nullopt, nullptr, nullptr), 1);
+  const TrainResult rr = train_in_process(rc, std::nullopt, nullptr, nullptr);
+  check_smoke(rr, 1);
+  // The run's evaluation played the exported protagonist against the exported adversary's mean action.
+  {
+    const auto protagonist = nn::load_actor_critic<float>(rl::read_file(rr.policy_dir / "policy.hjnn"));
+    const auto adversary = nn::load_actor_critic<float>(rl::read_file(rr.policy_dir / "adversaries" / "0" / "policy.hjnn"));
+    const auto none = [](const std::string&) -> std::shared_ptr<hj::ValueFunctionSource> { return nullptr; };
+    const EvaluationResult against = evaluate_policy(rc.task, none, protagonist, nullptr, 10.0, 5, rc.evaluation.seed, {&adversary});
+    EXPECT_EQ(against.return_mean, rr.evaluation->return_mean);
+    const EvaluationResult standing = evaluate_policy(rc.task, none, protagonist, nullptr, 10.0, 5, rc.evaluation.seed);
+    EXPECT_NE(standing.return_mean, rr.evaluation->return_mean);  // the adversary moved the attacker
+  }
 
   const TrainConfig pc = config_from(sig_yaml(rap, "rap", "{count: 3, protagonist_updates: 1, adversary_updates: 1}"));
   EXPECT_EQ(pc.learner.adversary.count, 3);

@@ -238,6 +238,11 @@ std::string Learner::reject_reason(const ExperienceBatchData& b) const {
       return "adversary_actions has " + std::to_string(b.adversary_actions.size()) + " entries, expected " +
              std::to_string(n * adv_dim) + " (samples x adversary action dim " + std::to_string(adv_dim) + ")";
     }
+    if (num_adversaries() > 1 && b.adversary_indices.empty()) {
+      // A RAP batch names each step's adversary; without them every step would be credited to one adversary.
+      return "no adversary_indices: a run with " + std::to_string(num_adversaries()) +
+             " adversaries needs each step's adversary (worker with RolloutWorkerConfig::adversaries unset?)";
+    }
     for (std::size_t i = 0; i < n; ++i) {
       const std::int32_t k = b.adversary_at(i);
       if (k < 0 || k >= num_adversaries()) {

@@ -12,6 +12,7 @@
 #include <spdlog/spdlog.h>
 
 #include "hjarl/nn/serialisation.hpp"
+#include "hjarl/sim/external_disturbance.hpp"
 #include "hjarl/worker/rollout_worker.hpp"
 
 namespace hjarl::worker {
@@ -195,7 +196,8 @@ TrainConfig read_train_config(const config::Document& doc_in) {
 
 EvaluationResult evaluate_policy(const sim::TaskConfig& task, sim::ValueFunctionResolver resolver,
                                  const nn::ActorCritic<float>& model, const rl::RunningMeanStd* obs_rms,
-                                 double observation_clip, int episodes, std::uint64_t seed) {
+                                 double observation_clip, int episodes, std::uint64_t seed,
+                                 const std::vector<const nn::ActorCritic<float>*>& adversaries) {
   sim::ValueFunctionCache cache(std::move(resolver));
   auto env = sim::make_environment(task);
   auto disturbance = sim::make_disturbance(task, cache);
@@ -205,12 +207,18 @@ EvaluationResult evaluate_policy(const sim::TaskConfig& task, sim::ValueFunction
   std::vector<float> obs(static_cast<std::size_t>(obs_dim));
   nn::Vector<float> z(obs_dim);
   nn::ActorCriticWorkspace<float> ws(model, 1);
+  auto* external = dynamic_cast<sim::ExternalDisturbance*>(disturbance.get());
+  if (!adversaries.empty() && !external) {
+    throw std::invalid_argument("evaluate_policy: adversaries act through task disturbance kind external");
+  }
+  std::vector<nn::ActorCriticWorkspace<float>> adversary_ws;
+  for (const auto* a : adversaries) adversary_ws.emplace_back(*a, 1);
   EvaluationResult out;
   out.episodes = episodes;
   std::vector<double> returns;
   std::map<std::string, int> outcomes;
   double length = 0;
-  for (int k = 0; k < episodes; ++k) {
+  for (int k_episode = 0; k_episode < episodes; ++k_episode) {
     env->reset(stream, obs);
     EvaluationEpisode record;
     record.initial_state.assign(env->state().begin(), env->state().end());
@@ -222,6 +230,11 @@ EvaluationResult evaluate_policy(const sim::TaskConfig& task, sim::ValueFunction
         obs_rms->normalise(zm, observation_clip);
       }
       const auto mu = nn::mean_action(model, ws, z);
+      if (!adversaries.empty()) {
+        const auto k = static_cast<std::size_t>(k_episode % static_cast<int>(adversaries.size()));
+        const auto d = nn::mean_action(*adversaries[k], adversary_ws[k], z);
+        external->set_action({d.data(), static_cast<std::size_t>(d.size())});
+      }
       const sim::StepResult r = env->step({mu.data(), static_cast<std::size_t>(mu.size())}, obs);
       ret += r.reward;
       if (r.terminated || r.truncated) {
@@ -480,9 +493,13 @@ TrainResult train_in_process(const TrainConfig& config, const std::optional<fs::
   result.policy_dir = config.output_dir / "policy";
   export_policy(result.policy_dir, config, learner);
   if (config.evaluation.episodes > 0) {
+    // RARL/RAP: against the trained adversaries (episode i against adversary i mod K).
+    std::vector<const nn::ActorCritic<float>*> adversaries;
+    for (int k = 0; k < learner.num_adversaries(); ++k) adversaries.push_back(&learner.adversary_model(k));
     result.evaluation = evaluate_policy(config.task, resolver, learner.model(),
                                         lc.normalize_observations ? &learner.observation_statistics() : nullptr,
-                                        lc.observation_clip, config.evaluation.episodes, config.evaluation.seed);
+                                        lc.observation_clip, config.evaluation.episodes, config.evaluation.seed,
+                                        adversaries);
     result.evaluation_log = config.output_dir / "evaluation.jsonl";
     std::ofstream eval_log(result.evaluation_log, std::ios::trunc);
     for (const auto& e : result.evaluation->per_episode) {

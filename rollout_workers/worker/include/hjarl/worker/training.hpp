@@ -73,10 +73,13 @@ struct EvaluationResult {
 };
 
 // Deterministic evaluation: the mean action mu(s) (observations normalised with `obs_rms` when given), episodes
-// one after another in one environment drawing from RandomStream::for_stream(seed, 0).
+// one after another in one environment drawing from RandomStream::for_stream(seed, 0). With `adversaries` (RARL,
+// RAP; task disturbance external) episode i is played against adversary i mod K's mean action; without them an
+// external disturbance stays 0 (the game's attacker stands still).
 EvaluationResult evaluate_policy(const sim::TaskConfig& task, sim::ValueFunctionResolver resolver,
                                  const nn::ActorCritic<float>& model, const rl::RunningMeanStd* obs_rms,
-                                 double observation_clip, int episodes, std::uint64_t seed);
+                                 double observation_clip, int episodes, std::uint64_t seed,
+                                 const std::vector<const nn::ActorCritic<float>*>& adversaries = {});
 
 // Writes dir/policy.hjnn (hjarl_nn parameters), dir/observation_normalizer.hjnn (when normalising) and
 // dir/manifest.json (task, dims, action bounds, version, steps, files), each atomically; with adversaries (rarl,
