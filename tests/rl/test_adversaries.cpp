@@ -239,7 +239,28 @@ TEST(Adversaries, AlternationTrainsOneSideAndLeavesTheOtherBitIdentical) {
   }
   // Without adversaries every update is the protagonist's.
   LearnerConfig ppo = adversarial_config("ppo", 0);
-  for (std::int64_t u = 0; u < 30; ++u) EXPECT_TRUE(ppo.trains_protagonist(u));
+  for (std::int64_t u = 0; u < 30; ++u) {
+    EXPECT_TRUE(ppo.trains_protagonist(u));
+    EXPECT_FALSE(ppo.trains_adversaries(u));
+  }
+  // Simultaneous: both sides in every update.
+  LearnerConfig both = adversarial_config("rap", 2);
+  both.adversary.simultaneous = true;
+  Rig sim(both);
+  sim.learner.publish_weights();
+  for (std::uint64_t u = 0; u < 2; ++u) {
+    EXPECT_TRUE(both.trains_protagonist(static_cast<std::int64_t>(u)));
+    EXPECT_TRUE(both.trains_adversaries(static_cast<std::int64_t>(u)));
+    const Snapshot before0 = snapshot(sim.learner, 0), before1 = snapshot(sim.learner, 1);
+    sim.send(make_batch("worker/0", u, u, 3, 200 + u, {0, 1, 0}));
+    ASSERT_TRUE(sim.learner.update());
+    const Snapshot after0 = snapshot(sim.learner, 0), after1 = snapshot(sim.learner, 1);
+    EXPECT_NE(after0.protagonist, before0.protagonist);
+    EXPECT_NE(after0.adversary, before0.adversary);
+    EXPECT_NE(after1.adversary, before1.adversary);
+    EXPECT_EQ(sim.learner.last_stats().loss("trained_protagonist"), 1.0);
+    EXPECT_TRUE(std::isfinite(sim.learner.last_stats().loss("adversary/1/policy_loss")));
+  }
 }
 
 TEST(Adversaries, RapAdversariesLearnOnlyFromTheirOwnSteps) {

@@ -174,6 +174,10 @@ TEST(TrainingAdversaries, AdversaryKeysAreCheckedAndDefaulted) {
   const TrainConfig rap = config_from(pendulum_yaml(out, 2, "rap"));
   EXPECT_EQ(rap.learner.adversary.count, 2);  // RAP's default population
   EXPECT_EQ(rap.learner.adversary.protagonist_updates, 2);
+  EXPECT_FALSE(rap.learner.adversary.simultaneous);  // alternating unless asked
+  std::string simultaneous = pendulum_yaml(out, 2, "rap");
+  simultaneous.replace(simultaneous.find("adversary: {"), 12, "adversary: {simultaneous: true, ");
+  EXPECT_TRUE(config_from(simultaneous).learner.adversary.simultaneous);
   EXPECT_EQ(rap.learner.adversary.network.actor_hidden, (std::vector<std::int64_t>{8}));
   EXPECT_EQ(rap.learner.adversary.network.critic_hidden, (std::vector<std::int64_t>{16, 16}));
   EXPECT_EQ(rap.learner.adversary.network.act_dim, 1);

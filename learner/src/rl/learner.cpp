@@ -89,6 +89,7 @@ void add_adversary_shape(const LearnerConfig& c, nlohmann::json& shape) {
   shape["adversary_critic_hidden"] = c.adversary.network.critic_hidden;
   shape["protagonist_updates"] = c.adversary.protagonist_updates;
   shape["adversary_updates"] = c.adversary.adversary_updates;
+  if (c.adversary.simultaneous) shape["adversary_simultaneous"] = true;  // absent: alternating (older checkpoints)
 }
 
 std::string adversary_file(int k, const char* what) { return "adversary_" + std::to_string(k) + "_" + what + ".hjnn"; }
@@ -302,7 +303,8 @@ bool Learner::update(const StopPredicate& stop) {
   if (config_.trains_protagonist(update_)) {
     buffer_.compute_advantages(config_.ppo.gamma, config_.ppo.gae_lambda);
     ppo = ppo_update(model_, optimiser_, buffer_, config_.ppo, rates, rng_, workspace_);
-  } else {
+  }
+  if (config_.trains_adversaries(update_)) {
     for (int k = 0; k < num_adversaries(); ++k) {
       fill_adversary_buffer(k, batches);
       update_adversary(k, adversary_losses);

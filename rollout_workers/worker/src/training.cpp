@@ -155,6 +155,7 @@ TrainConfig read_train_config(const config::Document& doc_in) {
       }
       a.protagonist_updates = adv->get_in_range("protagonist_updates", 1, 1 << 20, a.protagonist_updates);
       a.adversary_updates = adv->get_in_range("adversary_updates", 1, 1 << 20, a.adversary_updates);
+      a.simultaneous = adv->get<bool>("simultaneous", a.simultaneous);
       a.network.actor_hidden = adv->get<std::vector<std::int64_t>>("actor_hidden", a.network.actor_hidden);
       a.network.critic_hidden = adv->get<std::vector<std::int64_t>>("critic_hidden", a.network.critic_hidden);
       for (const char* key : {"actor_hidden", "critic_hidden"}) {

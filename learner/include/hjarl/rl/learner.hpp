@@ -61,6 +61,8 @@ struct AdversaryConfig {
   PpoConfig ppo;                  // the adversaries' PPO settings (read_train_config: the protagonist's, own rates)
   int protagonist_updates = 10;   // alternation: this many protagonist-only updates, then
   int adversary_updates = 10;     // this many adversary-only updates, and again (REFERENCE.md 4: 10 and 10)
+  bool simultaneous = false;      // true: every update trains the protagonist and then every adversary on the same
+                                  // batch (RAP's "all trained each iteration" read literally); the counts are unused
 };
 
 struct LearnerConfig {
@@ -91,8 +93,13 @@ struct LearnerConfig {
   // Whether update number `update` (0-based) trains the protagonist; otherwise it trains the adversaries. Always
   // true without adversaries.
   bool trains_protagonist(std::int64_t update) const {
-    if (adversary.count == 0) return true;
+    if (adversary.count == 0 || adversary.simultaneous) return true;
     return update % (adversary.protagonist_updates + adversary.adversary_updates) < adversary.protagonist_updates;
+  }
+  // Whether update number `update` trains the adversaries (never without adversaries).
+  bool trains_adversaries(std::int64_t update) const {
+    if (adversary.count == 0) return false;
+    return adversary.simultaneous || !trains_protagonist(update);
   }
   // Throws std::invalid_argument naming the first field out of range.
   void validate() const;

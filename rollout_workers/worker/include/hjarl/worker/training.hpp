@@ -17,7 +17,7 @@
 //               observation_clip, normalize_rewards, reward_scale
 //   ppo:        PpoConfig's fields by their names (learning_rate, ..., target_kl_factor, adam_eps)
 //   adversary:  rarl and rap only (rl::AdversaryConfig): count (rap, default 2; rarl 1), protagonist_updates (10),
-//               adversary_updates (10), actor_hidden, critic_hidden, log_std_init (default: the policy's),
+//               adversary_updates (10), simultaneous (false: alternate), actor_hidden, critic_hidden, log_std_init (default: the policy's),
 //               learning_rate, critic_learning_rate (default: ppo's)
 //   evaluation: episodes (0: none), seed (the deterministic policy against the training task's disturbance)
 //   stats:      level_edges
