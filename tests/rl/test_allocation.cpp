@@ -12,53 +12,7 @@
 #include <gtest/gtest.h>
 
 
-extern "C" {
-void* __libc_malloc(std::size_t size);
-void* __libc_calloc(std::size_t count, std::size_t size);
-void* __libc_realloc(void* p, std::size_t size);
-void* __libc_memalign(std::size_t alignment, std::size_t size);
-void __libc_free(void* p);
-}
-
-namespace {
-// constinit thread_local: initial-exec TLS in the executable, readable from inside malloc without allocating.
-constinit thread_local bool t_counting = false;
-std::atomic<long> g_allocations{0};
-void count() {
-  if (t_counting) g_allocations.fetch_add(1, std::memory_order_relaxed);
-}
-}  // namespace
-
-extern "C" {
-void* malloc(std::size_t size) {
-  count();
-  return __libc_malloc(size);
-}
-void* calloc(std::size_t n, std::size_t size) {
-  count();
-  return __libc_calloc(n, size);
-}
-void* realloc(void* p, std::size_t size) {
-  count();
-  return __libc_realloc(p, size);
-}
-void* aligned_alloc(std::size_t alignment, std::size_t size) {
-  count();
-  return __libc_memalign(alignment, size);
-}
-void* memalign(std::size_t alignment, std::size_t size) {
-  count();
-  return __libc_memalign(alignment, size);
-}
-int posix_memalign(void** out, std::size_t alignment, std::size_t size) {
-  count();
-  void* p = __libc_memalign(alignment, size);
-  if (!p) return ENOMEM;
-  *out = p;
-  return 0;
-}
-void free(void* p) { __libc_free(p); }
-}
+#include "../support/malloc_counter.hpp"
 
 #include "hjarl/nn/gaussian.hpp"
 #include "hjarl/nn/init.hpp"
@@ -67,15 +21,7 @@ void free(void* p) { __libc_free(p); }
 namespace hjarl::rl {
 namespace {
 
-class AllocationCounter {
- public:
-  AllocationCounter() : start_(g_allocations.load()) { t_counting = true; }
-  ~AllocationCounter() { t_counting = false; }
-  long count() const { return g_allocations.load() - start_; }
-
- private:
-  long start_;
-};
+using AllocationCounter = hjarl::testing::MallocCounter;
 
 TEST(RlAllocation, TheHookSeesEigenAndOperatorNew) {
   long seen = 0;
