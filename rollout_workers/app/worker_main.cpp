@@ -42,6 +42,7 @@ hjarl::worker::RolloutWorkerConfig worker_config(const hjarl::worker::TrainConfi
   wc.run_seed = config.learner.seed;
   wc.run_id = config.learner.run_id;
   wc.observation_clip = config.learner.observation_clip;
+  wc.adversaries = config.learner.adversary.count;  // RARL / RAP: the adversary roles to follow
   // Across processes a batch can be lost with its worker: acting again with the old weights after a while
   // lets the others fill the learner's batch.
   wc.resend_after_seconds = config.resend_after_seconds > 0 ? config.resend_after_seconds : 5.0;

@@ -5,4 +5,4 @@ file(GLOB HJARL_WORKER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src
 add_library(hjarl_worker ${HJARL_WORKER_SOURCES})
 target_include_directories(hjarl_worker PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(hjarl_worker PUBLIC hjarl_sim hjarl_rl hjarl_common Threads::Threads
-  PRIVATE nlohmann_json::nlohmann_json spdlog::spdlog)
+  PRIVATE hjarl_run_logs nlohmann_json::nlohmann_json spdlog::spdlog)

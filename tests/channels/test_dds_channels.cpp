@@ -52,9 +52,10 @@ ExperienceBatchData batch(std::uint64_t sequence) {
   b.truncated = {0, 0, 1, 0, 0, 0};
   b.bootstrap_observations = {9, 8, 7, 6};
   b.last_observations = {1, 1, 1, 1, 2, 2, 2, 2};
-  b.adversary_index = 1;
-  b.adversary_actions = {0.5f, 0.25f};
-  b.adversary_log_probs = {-0.5f};
+  b.adversary_index = -1;  // several acted: adversary_indices says which, per step (RAP)
+  for (int i = 0; i < 12; ++i) b.adversary_actions.push_back(0.125f * i - 0.5f);
+  b.adversary_log_probs = {-0.5f, -0.25f, -1, -2, -3, -4};
+  b.adversary_indices = {0, 0, 1, 1, 1, 0};
   b.episodes = {{12.5, 300, "captured", 0.7, -1}, {-3.0, 17, "attacker_arrived", -1.0, 2}};
   return b;
 }
@@ -80,6 +81,7 @@ void expect_same(const ExperienceBatchData& a, const ExperienceBatchData& b) {
   EXPECT_EQ(a.adversary_index, b.adversary_index);
   EXPECT_EQ(a.adversary_actions, b.adversary_actions);
   EXPECT_EQ(a.adversary_log_probs, b.adversary_log_probs);
+  EXPECT_EQ(a.adversary_indices, b.adversary_indices);
   ASSERT_EQ(a.episodes.size(), b.episodes.size());
   for (std::size_t i = 0; i < a.episodes.size(); ++i) {
     EXPECT_EQ(a.episodes[i].episode_return, b.episodes[i].episode_return);
@@ -155,6 +157,7 @@ TEST(DdsChannels, ExperienceArrivesWholeAndInOrder) {
     ASSERT_TRUE(got);
     expect_same(*got, batch(k));
     EXPECT_TRUE(got->check_shape().empty()) << got->check_shape();
+    EXPECT_EQ(got->adversary_at(2), 1);
   }
   EXPECT_FALSE(source.receive(100ms));
 }

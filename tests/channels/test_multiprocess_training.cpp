@@ -41,7 +41,8 @@ TEST(MultiProcessTraining, SurvivesAKilledWorkerAndResumesAKilledLearner) {
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   const std::string domain = std::to_string(testing::exclusive_test_domain());
-  constexpr int kUpdates = 14, kStepsPerUpdate = 3 * 256;
+  // Enough updates that the first learner cannot finish before it is killed, however fast the machine.
+  constexpr int kUpdates = 150, kStepsPerUpdate = 3 * 256;
   const std::vector<std::string> common = {
       "--config", std::string(HJARL_SOURCE_DIR) + "/configs/train/pendulum_ppo.yaml",
       "--set", "run.workers=3", "--set", "rollout.num_envs=3", "--set", "rollout.num_steps=256",
@@ -74,14 +75,19 @@ TEST(MultiProcessTraining, SurvivesAKilledWorkerAndResumesAKilledLearner) {
   }
 
   workers[1]->kill_now();  // mid-run, no goodbye
-  ASSERT_TRUE(wait_for_updates(stats, 6, 60)) << "training stopped when a worker died";
+  const auto at_kill = stats_lines(stats).size();
+  // The two survivors fill the dead worker's share after run.resend_after_seconds (1 s here).
+  ASSERT_TRUE(wait_for_updates(stats, at_kill + 2, 60)) << "training stopped when a worker died";
+  // A worker joins again (the same index: its environments' streams), and the learner is killed.
+  workers[1] = std::make_unique<ChildProcess>("hjarl-worker", with({"--index", "1"}), (dir / "worker1b.log").string());
+  ASSERT_TRUE(wait_for_updates(stats, at_kill + 6, 60));
   learner->kill_now();
   const auto before = stats_lines(stats);
-  ASSERT_GE(before.size(), 6u);
+  ASSERT_LT(before.size(), static_cast<std::size_t>(kUpdates)) << "the first learner finished before it was killed";
 
   learner = std::make_unique<ChildProcess>("hjarl-learner", with({"--resume", (dir / "checkpoints").string()}),
                                            (dir / "learner2.log").string());
-  ASSERT_EQ(learner->wait_exit(120), 0) << "the resumed learner did not finish";
+  ASSERT_EQ(learner->wait_exit(180), 0) << "the resumed learner did not finish";
   const auto lines = stats_lines(stats);
   ASSERT_GT(lines.size(), before.size());
   // The resumed run starts right after a checkpoint (every 2 updates) no later than where the first one died.

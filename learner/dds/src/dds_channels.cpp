@@ -70,6 +70,7 @@ void to_wire(ExperienceBatchData&& in, msg::ExperienceBatch& out) {
   out.adversary_index(in.adversary_index);
   out.adversary_actions(std::move(in.adversary_actions));
   out.adversary_log_probs(std::move(in.adversary_log_probs));
+  out.adversary_indices(std::move(in.adversary_indices));
   out.episodes().resize(in.episodes.size());
   for (std::size_t i = 0; i < in.episodes.size(); ++i) {
     auto& e = out.episodes()[i];
@@ -104,6 +105,7 @@ ExperienceBatchData from_wire(msg::ExperienceBatch&& in) {
   out.adversary_index = in.adversary_index();
   out.adversary_actions = std::move(in.adversary_actions());
   out.adversary_log_probs = std::move(in.adversary_log_probs());
+  out.adversary_indices = std::move(in.adversary_indices());
   for (auto& e : in.episodes())
     out.episodes.push_back({e.episode_return(), e.length(), std::move(e.outcome()), e.disturbance_level(),
                             e.adversary_index()});

@@ -1,3 +1,4 @@
+#include "hjarl/logs/run_logs.hpp"
 #include "hjarl/worker/training.hpp"
 
 #include <algorithm>
@@ -401,7 +402,9 @@ TrainResult train_in_process(const TrainConfig& config, const std::optional<fs::
     double seconds = 0;
     void publish(const rl::LearnerStatsData& s) override { seconds += s.timing("update_seconds"); }
   } update_time;
-  std::vector<rl::StatsSink*> sinks{&log, &update_time};
+  logs::CsvStatsSink csv(config.output_dir / "stats.csv", resume.has_value());
+  logs::TensorBoardStatsSink tensorboard(config.output_dir / "tensorboard");
+  std::vector<rl::StatsSink*> sinks{&log, &csv, &tensorboard, &update_time};
   if (progress) sinks.push_back(progress);
   rl::FanOutStatsSink stats(sinks);
 
