@@ -10,6 +10,7 @@
 
 #include "hjarl/bridge/geometry.hpp"
 #include "hjarl/hj/value_function_file.hpp"
+#include "hjarl/common/sha256.hpp"
 #include "hjarl/nn/serialisation.hpp"
 #include "hjarl/rl/running_mean_std.hpp"
 #include "hjarl/sim/game_attackers.hpp"
@@ -68,6 +69,9 @@ PolicyDefender::PolicyDefender(const std::filesystem::path& dir, double max_turn
     fail("the action must be one turn command in [-1, 1]");
   const auto params_path = dir / m.value("parameters", "policy.hjnn");
   const auto bytes = read_bytes(params_path);
+  if (m.contains("parameters_sha256") && m.at("parameters_sha256").is_string() &&
+      m.at("parameters_sha256").get<std::string>() != sha256_hex(bytes.data(), bytes.size()))
+    fail(params_path.string() + " does not match parameters_sha256 (changed or replaced after the export)");
   std::uint32_t scalar = 0;
   nn::ActorCriticSpec spec;
   try {

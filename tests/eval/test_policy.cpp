@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "eval_test_support.hpp"
+#include "hjarl/common/sha256.hpp"
 #include "hjarl/eval/policy.hpp"
 #include "hjarl/hj/value_function_file.hpp"
 #include "hjarl/nn/serialisation.hpp"
@@ -113,6 +114,22 @@ TEST(ExportedPolicy, BadFoldersAreRefusedNamingTheFile) {
   dir = write_policy("policy_format", model, nullptr, 10.0);
   std::ofstream(dir / "manifest.json") << R"({"format": "something-else", "format_version": 1, "parameters": "policy.hjnn"})";
   EXPECT_NE(error_of(dir).find("hjarl-policy"), std::string::npos) << error_of(dir);
+}
+
+// The manifest records the SHA-256 of each file: a valid policy.hjnn of another network (same shape, intact
+// checksum) is refused, the recorded one accepted.
+TEST(ExportedPolicy, AFileThatDoesNotMatchTheManifestHashIsRefused) {
+  const auto model = random_model(4, 2, 7), other = random_model(4, 2, 8);
+  const auto dir = write_policy("policy_hash", model, nullptr, 10.0);
+  auto m = nlohmann::json::parse(std::ifstream(dir / "manifest.json"));
+  const auto bytes = nn::save_parameters(model);
+  m["parameters_sha256"] = sha256_hex(bytes.data(), bytes.size());
+  std::ofstream(dir / "manifest.json") << m.dump(2);
+  EXPECT_EQ(error_of(dir), "");
+  write_bytes(dir / "policy.hjnn", nn::save_parameters(other));
+  const auto error = error_of(dir);
+  EXPECT_NE(error.find("parameters_sha256"), std::string::npos) << error;
+  EXPECT_NE(error.find("policy.hjnn"), std::string::npos) << error;
 }
 
 // d* = vD grad_D V / |grad_D V|: the value function's own worst-case disturbance (the defender maximises), which the

@@ -10,6 +10,7 @@
 
 #include "hjarl/hj/value_function_file.hpp"
 #include "hjarl/nn/serialisation.hpp"
+#include "hjarl/common/sha256.hpp"
 
 namespace hjarl::eval {
 
@@ -21,6 +22,15 @@ std::vector<std::uint8_t> read_bytes(const fs::path& path, const std::string& wh
   std::ifstream in(path, std::ios::binary);
   if (!in) throw PolicyError("cannot read " + what + " " + path.string());
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// Manifests written since the hashes were added carry one per file; older ones are accepted without.
+void check_recorded_hash(const nlohmann::json& manifest, const char* key, const fs::path& file,
+                         const std::vector<std::uint8_t>& bytes) {
+  if (!manifest.contains(key) || manifest.at(key).is_null()) return;
+  if (manifest.at(key).get<std::string>() != sha256_hex(bytes.data(), bytes.size()))
+    throw PolicyError(file.string() + " does not match the manifest's " + key +
+                      " (the file was changed or replaced after the export)");
 }
 
 }  // namespace
@@ -70,6 +80,7 @@ ExportedPolicy ExportedPolicy::load(const fs::path& dir) {
     }
     const fs::path params_path = dir / need("parameters").get<std::string>();
     const auto bytes = read_bytes(params_path, "policy parameters");
+    check_recorded_hash(m, "parameters_sha256", params_path, bytes);
     nn::ActorCritic<float> model = [&] {
       try {
         return nn::load_actor_critic<float>(bytes);
@@ -89,6 +100,7 @@ ExportedPolicy ExportedPolicy::load(const fs::path& dir) {
     if (m.contains("observation_normalizer") && !m.at("observation_normalizer").is_null()) {
       const fs::path rms_path = dir / m.at("observation_normalizer").get<std::string>();
       const auto rms_bytes = read_bytes(rms_path, "observation normaliser");
+      check_recorded_hash(m, "observation_normalizer_sha256", rms_path, rms_bytes);
       try {
         rms = rl::load_running_mean_std(rms_bytes);
       } catch (const nn::SerialisationError& e) {

@@ -1,3 +1,4 @@
+#include "hjarl/common/sha256.hpp"
 #include "hjarl/logs/run_logs.hpp"
 #include "hjarl/worker/training.hpp"
 
@@ -267,10 +268,13 @@ EvaluationResult evaluate_policy(const sim::TaskConfig& task, sim::ValueFunction
 
 void export_policy(const fs::path& dir, const TrainConfig& config, const rl::Learner& learner) {
   fs::create_directories(dir);
-  rl::write_file_atomically(dir / "policy.hjnn", nn::save_parameters(learner.model()));
+  const nn::Bytes parameters = nn::save_parameters(learner.model());
+  rl::write_file_atomically(dir / "policy.hjnn", parameters);
   const bool normalised = config.learner.normalize_observations;
+  nn::Bytes normalizer;
   if (normalised) {
-    rl::write_file_atomically(dir / "observation_normalizer.hjnn", rl::save_running_mean_std(learner.observation_statistics()));
+    normalizer = rl::save_running_mean_std(learner.observation_statistics());
+    rl::write_file_atomically(dir / "observation_normalizer.hjnn", normalizer);
   }
   const auto env = sim::make_environment(config.task);
   const auto& spec = env->spec();
@@ -289,7 +293,11 @@ void export_policy(const fs::path& dir, const TrainConfig& config, const rl::Lea
       {"action_high", spec.action.high},
       {"control_dt", spec.control_dt},
       {"parameters", "policy.hjnn"},
+      // Loaders refuse files that do not match (a policy.hjnn copied from another run, a truncated copy).
+      {"parameters_sha256", sha256_hex(parameters.data(), parameters.size())},
       {"observation_normalizer", normalised ? nlohmann::json("observation_normalizer.hjnn") : nlohmann::json(nullptr)},
+      {"observation_normalizer_sha256",
+       normalised ? nlohmann::json(sha256_hex(normalizer.data(), normalizer.size())) : nlohmann::json(nullptr)},
       {"observation_clip", config.learner.observation_clip},
       {"deterministic_action", "mean of the Gaussian policy, clipped to the action box by the environment"},
   };
