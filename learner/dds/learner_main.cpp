@@ -8,7 +8,6 @@
 #include <atomic>
 #include <csignal>
 #include <cstdio>
-#include <fstream>
 #include <iostream>
 
 #include <CLI/CLI.hpp>
@@ -27,22 +26,14 @@ namespace {
 std::atomic<bool> g_stop{false};
 extern "C" void on_signal(int) { g_stop = true; }
 
-// stats.jsonl beside the checkpoints, and one progress line per update on stderr.
-class LogAndProgress final : public hjarl::rl::StatsSink {
+// One progress line per update on stderr.
+class ProgressLog final : public hjarl::rl::StatsSink {
  public:
-  LogAndProgress(const std::filesystem::path& path, bool append) : out_(path, append ? std::ios::app : std::ios::trunc) {
-    if (!out_) throw std::runtime_error("cannot write the stats log " + path.string());
-  }
   void publish(const hjarl::rl::LearnerStatsData& s) override {
-    out_ << hjarl::worker::stats_to_json_line(s) << '\n';
-    out_.flush();
     spdlog::info("update {}  steps {}/{}  {:.0f} steps/s  return {:.2f}  workers {}  stale steps {}", s.update,
                  s.total_steps, s.target_steps, s.steps_per_second, s.episode_return_mean, s.workers_alive,
                  s.stale_steps_dropped);
   }
-
- private:
-  std::ofstream out_;
 };
 
 }  // namespace
@@ -80,10 +71,11 @@ int main(int argc, char** argv) {
     hjarl::rl::DdsWeightsPublisher weights(participant);
     hjarl::rl::DdsExperienceSource experience(participant, lc.run_id);
     hjarl::rl::DdsStatsSink dds_stats(participant);
-    LogAndProgress log(config.output_dir / "stats.jsonl", !resume.empty());
+    hjarl::worker::JsonLinesStatsSink log(config.output_dir / "stats.jsonl", !resume.empty());
+    ProgressLog progress;
     hjarl::logs::CsvStatsSink csv(config.output_dir / "stats.csv", !resume.empty());
     hjarl::logs::TensorBoardStatsSink tensorboard(config.output_dir / "tensorboard");
-    hjarl::rl::FanOutStatsSink stats({&dds_stats, &log, &csv, &tensorboard});
+    hjarl::rl::FanOutStatsSink stats({&dds_stats, &log, &progress, &csv, &tensorboard});
 
     hjarl::rl::Learner learner(lc, weights, experience, stats);
     if (!resume.empty()) learner.resume(resume);

@@ -1,5 +1,3 @@
-#include "hjarl/common/sha256.hpp"
-#include "hjarl/logs/run_logs.hpp"
 #include "hjarl/worker/training.hpp"
 
 #include <algorithm>
@@ -13,6 +11,8 @@
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 
+#include "hjarl/common/sha256.hpp"
+#include "hjarl/logs/run_logs.hpp"
 #include "hjarl/nn/serialisation.hpp"
 #include "hjarl/sim/external_disturbance.hpp"
 #include "hjarl/worker/rollout_worker.hpp"
@@ -366,23 +366,19 @@ std::string stats_to_json_line(const rl::LearnerStatsData& s) {
 
 namespace {
 
-class JsonLinesStatsSink final : public rl::StatsSink {
- public:
-  JsonLinesStatsSink(const fs::path& path, bool append) : out_(path, append ? std::ios::app : std::ios::trunc) {
-    if (!out_) throw std::runtime_error("cannot write the stats log " + path.string());
-  }
-  void publish(const rl::LearnerStatsData& stats) override {
-    out_ << stats_to_json_line(stats) << '\n';
-    out_.flush();
-  }
-
- private:
-  std::ofstream out_;
-};
-
 std::string worker_state_file(int w) { return "worker_" + std::to_string(w) + ".state"; }
 
 }  // namespace
+
+JsonLinesStatsSink::JsonLinesStatsSink(const fs::path& path, bool append)
+    : out_(path, append ? std::ios::app : std::ios::trunc) {
+  if (!out_) throw std::runtime_error("cannot write the stats log " + path.string());
+}
+
+void JsonLinesStatsSink::publish(const rl::LearnerStatsData& stats) {
+  out_ << stats_to_json_line(stats) << '\n';
+  out_.flush();
+}
 
 TrainResult train_in_process(const TrainConfig& config, const std::optional<fs::path>& resume, rl::StatsSink* progress,
                              const std::atomic<bool>* stop) {

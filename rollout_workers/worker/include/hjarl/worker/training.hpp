@@ -23,6 +23,7 @@
 //   stats:      level_edges
 #include <atomic>
 #include <filesystem>
+#include <fstream>
 #include <optional>
 #include <string>
 #include <vector>
@@ -110,5 +111,15 @@ TrainResult train_in_process(const TrainConfig& config, const std::optional<std:
 
 // One stats sample as a JSON object (the log line).
 std::string stats_to_json_line(const rl::LearnerStatsData& stats);
+
+// stats.jsonl: one stats_to_json_line per update; `append` continues a resumed run's file.
+class JsonLinesStatsSink final : public rl::StatsSink {
+ public:
+  JsonLinesStatsSink(const std::filesystem::path& path, bool append);
+  void publish(const rl::LearnerStatsData& stats) override;
+
+ private:
+  std::ofstream out_;
+};
 
 }  // namespace hjarl::worker
