@@ -1,5 +1,7 @@
 #include "eval_test_support.hpp"
 
+#include "../support/solve_from_yaml.hpp"
+
 #include <unistd.h>
 
 #include "hjarl/common/config.hpp"
@@ -8,11 +10,7 @@
 namespace hjarl::eval::test {
 
 namespace {
-hj::ValueFunction solve_one(const std::string& yaml) {
-  auto doc = config::load_string(yaml, "test_eval");
-  const auto cfg = hj::read_solve_config(doc);
-  return hj::solve_value_function(cfg.value_functions.at(0));
-}
+hj::ValueFunction solve_one(const std::string& yaml) { return testing::solve_from_yaml(yaml, "test_eval"); }
 }  // namespace
 
 const hj::ValueFunction& sig_1v1() {

@@ -1,5 +1,7 @@
 #include "sim_test_support.hpp"
 
+#include "../support/solve_from_yaml.hpp"
+
 #include <atomic>
 #include <cstdlib>
 #include <new>
@@ -39,11 +41,7 @@ namespace hjarl::sim::test {
 std::uint64_t allocation_count() { return g_allocations.load(std::memory_order_relaxed); }
 
 namespace {
-hj::ValueFunction solve_one(const std::string& yaml) {
-  auto doc = config::load_string(yaml, "test_sim");
-  const auto cfg = hj::read_solve_config(doc);
-  return hj::solve_value_function(cfg.value_functions.at(0));
-}
+hj::ValueFunction solve_one(const std::string& yaml) { return testing::solve_from_yaml(yaml, "test_sim"); }
 }  // namespace
 
 const hj::ValueFunction& sig_1v1() {
