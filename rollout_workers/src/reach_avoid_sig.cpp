@@ -1,6 +1,8 @@
 #include "hjarl/sim/reach_avoid_sig.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 #include "env_checks.hpp"
 
@@ -52,6 +54,16 @@ ReachAvoidSigConfig read_reach_avoid_sig_config(const config::Node& node) {
   if (c.spawn_half_width > c.map_half_width) node.at("spawn_half_width").fail("must not exceed map_half_width");
   c.capture_reward = node.get<double>("capture_reward", c.capture_reward);
   c.arrival_penalty = node.get<double>("arrival_penalty", c.arrival_penalty);
+  c.distance_reward_weight = node.get_in_range("distance_reward_weight", 0.0, 1e6, c.distance_reward_weight);
+  if (const auto b = node.optional_child("boundary_starts")) {
+    auto& s = c.boundary_starts;
+    s.fraction = b->get_in_range("fraction", 0.0, 1.0, s.fraction);
+    s.band = b->get_positive("band", s.band);
+    s.value_function = b->get<std::string>("value_function", s.value_function);
+    if (s.value_function.empty()) b->at("value_function").fail("must not be empty");
+    s.max_draws = b->get_in_range("max_draws", 1, 100000000, s.max_draws);
+    b->finish();
+  }
   return c;
 }
 
@@ -61,6 +73,10 @@ ReachAvoidSig::ReachAvoidSig(const ReachAvoidSigConfig& config) : config_(config
         config.spawn_half_width <= config.map_half_width && !config.destinations.empty()))
     throw std::invalid_argument(std::string(kName) + ": speeds, capture_radius, dt, max_steps and half-widths must be "
                                 "positive, spawn_half_width <= map_half_width, and at least one destination given");
+  const auto& b = config.boundary_starts;
+  if (!(config.distance_reward_weight >= 0) || !(b.fraction >= 0 && b.fraction <= 1) || !(b.band > 0) || b.max_draws < 1)
+    throw std::invalid_argument(std::string(kName) + ": distance_reward_weight must be >= 0, boundary_starts.fraction "
+                                "in [0, 1], boundary_starts.band > 0 and boundary_starts.max_draws >= 1");
   const double m = config.map_half_width;
   spec_.name = kName;
   spec_.observation = box({"xA", "yA", "xD", "yD"}, -m, m);
@@ -78,18 +94,61 @@ void ReachAvoidSig::observe(std::span<float> observation) const {
   for (int i = 0; i < 4; ++i) observation[i] = static_cast<float>(state_[i]);
 }
 
-void ReachAvoidSig::reset(RandomStream& rng, std::span<float> observation) {
-  detail::check_size(kName, "observation", observation, 4);
+void ReachAvoidSig::set_start_value_function(hj::ValueFunctionSource* vf) {
+  if (vf && vf->state_dim() != 4)
+    throw std::invalid_argument(std::string(kName) + ": boundary_starts value function \"" + vf->info().name + "\" has " +
+                                std::to_string(vf->state_dim()) + " dimensions, expected 4 (xA, yA, xD, yD)");
+  start_vf_ = vf;
+  candidates_.reserve(4 * kBoundaryBatch);
+}
+
+void ReachAvoidSig::draw_uniform_start(RandomStream& rng, double* x) const {
   const double s = config_.spawn_half_width;
   // Rejection sampling; the accepted region is most of the square, so a handful of draws at most.
   do {
-    state_[0] = rng.uniform(-s, s);
-    state_[1] = rng.uniform(-s, s);
-  } while (in_destination(config_.destinations, state_[0], state_[1]));
+    x[0] = rng.uniform(-s, s);
+    x[1] = rng.uniform(-s, s);
+  } while (in_destination(config_.destinations, x[0], x[1]));
   do {
-    state_[2] = rng.uniform(-s, s);
-    state_[3] = rng.uniform(-s, s);
-  } while (std::hypot(state_[0] - state_[2], state_[1] - state_[3]) < config_.capture_radius);
+    x[2] = rng.uniform(-s, s);
+    x[3] = rng.uniform(-s, s);
+  } while (std::hypot(x[0] - x[2], x[1] - x[3]) < config_.capture_radius);
+}
+
+void ReachAvoidSig::draw_boundary_start(RandomStream& rng) {
+  const auto& b = config_.boundary_starts;
+  ++boundary_starts_;
+  for (int drawn = 0; drawn < b.max_draws;) {
+    const int n = std::min(kBoundaryBatch, b.max_draws - drawn);
+    candidates_.resize(static_cast<std::size_t>(4 * n));
+    for (int k = 0; k < n; ++k) draw_uniform_start(rng, candidates_.data() + 4 * k);
+    drawn += n;
+    start_vf_->query(candidates_, {}, start_values_);
+    for (int k = 0; k < n; ++k) {
+      if (std::fabs(start_values_.values[static_cast<std::size_t>(k)]) < b.band) {
+        std::copy_n(candidates_.begin() + 4 * k, 4, state_.begin());
+        return;
+      }
+    }
+  }
+  std::copy_n(candidates_.end() - 4, 4, state_.begin());  // no hit in max_draws: the last candidate, counted
+  ++boundary_start_misses_;
+}
+
+void ReachAvoidSig::reset(RandomStream& rng, std::span<float> observation) {
+  detail::check_size(kName, "observation", observation, 4);
+  // The uniform start consumes the stream exactly as without the curriculum when fraction is 0.
+  if (config_.boundary_starts.enabled()) {
+    if (!start_vf_)
+      throw std::logic_error(std::string(kName) + ": boundary_starts.fraction > 0 but no value function was given "
+                             "(set_start_value_function, or make_environment with a ValueFunctionCache)");
+    if (rng.uniform() < config_.boundary_starts.fraction)
+      draw_boundary_start(rng);
+    else
+      draw_uniform_start(rng, state_.data());
+  } else {
+    draw_uniform_start(rng, state_.data());
+  }
   steps_ = 0;
   done_ = false;
   attacker_velocity_ = {0.0, 0.0};
@@ -135,7 +194,7 @@ StepResult ReachAvoidSig::step(std::span<const float> action, std::span<float> o
 
   StepResult r;
   const double distance = std::hypot(state_[0] - state_[2], state_[1] - state_[3]);
-  r.reward = -distance;
+  r.reward = -config_.distance_reward_weight * distance;
   if (in_destination(config_.destinations, state_[0], state_[1])) {
     r.reward -= config_.arrival_penalty;
     r.terminated = true;

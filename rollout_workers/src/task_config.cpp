@@ -192,6 +192,22 @@ std::unique_ptr<Environment> make_environment(const TaskConfig& task) {
       task.env);
 }
 
+std::vector<std::string> start_value_function_names(const TaskConfig& task) {
+  if (const auto* s = std::get_if<ReachAvoidSigConfig>(&task.env); s && s->boundary_starts.enabled())
+    return {s->boundary_starts.value_function};
+  return {};
+}
+
+std::unique_ptr<Environment> make_environment(const TaskConfig& task, ValueFunctionCache& value_functions) {
+  auto env = make_environment(task);
+  if (const auto* s = std::get_if<ReachAvoidSigConfig>(&task.env); s && s->boundary_starts.enabled()) {
+    auto& sig = static_cast<ReachAvoidSig&>(*env);
+    sig.set_start_value_function(
+        value_functions.get(s->boundary_starts.value_function, "task.env.boundary_starts.value_function").get());
+  }
+  return env;
+}
+
 ValueFunctionCache::ValueFunctionCache(ValueFunctionResolver resolver) : resolver_(std::move(resolver)) {
   if (!resolver_) throw std::invalid_argument("ValueFunctionCache: no resolver given");
 }

@@ -44,7 +44,7 @@ VectorEnvironment::VectorEnvironment(const TaskConfig& task, int num_envs, std::
   }
   streams_.reserve(n_);
   for (int i = 0; i < n_; ++i) {
-    envs_.push_back(make_environment(task));
+    envs_.push_back(make_environment(task, value_functions_));
     if (lockstep) {
       auto hj = make_hj_disturbance(task, [&](int level) -> hj::ValueFunctionSource& {
         return level_batches_[level]->view(i);

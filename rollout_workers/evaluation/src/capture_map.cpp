@@ -68,7 +68,10 @@ CaptureMapResult capture_map(Defender& defender, sim::DisturbanceSource& attacke
   out.attacker_name = attacker.name();
   out.value_function_name = vf_1v1.info().name;
 
-  sim::ReachAvoidSig env(config.env);
+  // Every start is set explicitly: the training start distribution (boundary_starts) does not apply here.
+  sim::ReachAvoidSigConfig env_config = config.env;
+  env_config.boundary_starts = {};
+  sim::ReachAvoidSig env(env_config);
   env.set_disturbance(&attacker);
   sim::RandomStream rng(1);  // only for reset(); every start is then set explicitly
   std::vector<float> obs(4), action(2);

@@ -70,7 +70,7 @@ EpisodesResult run_episodes(const sim::TaskConfig& task, const sim::ValueFunctio
   for (int k = 0; k < config.seeds; ++k) {
     const std::uint64_t seed = config.first_seed + static_cast<std::uint64_t>(k);
     // A fresh environment and source per seed: a seed's episodes do not depend on which seeds ran before.
-    auto env = sim::make_environment(task);
+    auto env = sim::make_environment(task, cache);
     auto source = sim::make_disturbance(task, cache);
     env->set_disturbance(source.get());
     sim::RandomStream stream = sim::RandomStream::for_stream(seed, 0);

@@ -97,7 +97,7 @@ RolloutWorker::RolloutWorker(RolloutWorkerConfig config, const sim::TaskConfig& 
   envs_.resize(static_cast<std::size_t>(config_.num_envs));
   for (int e = 0; e < config_.num_envs; ++e) {
     Slot& s = envs_[static_cast<std::size_t>(e)];
-    s.env = sim::make_environment(task_);
+    s.env = sim::make_environment(task_, value_functions_);
     s.disturbance = sim::make_disturbance(task_, value_functions_);
     s.env->set_disturbance(s.disturbance.get());
     s.stream = sim::RandomStream::for_stream(task_.seed, config_.env_index(e));

@@ -202,7 +202,7 @@ EvaluationResult evaluate_policy(const sim::TaskConfig& task, sim::ValueFunction
                                  double observation_clip, int episodes, std::uint64_t seed,
                                  const std::vector<const nn::ActorCritic<float>*>& adversaries) {
   sim::ValueFunctionCache cache(std::move(resolver));
-  auto env = sim::make_environment(task);
+  auto env = sim::make_environment(task, cache);
   auto disturbance = sim::make_disturbance(task, cache);
   env->set_disturbance(disturbance.get());
   sim::RandomStream stream = sim::RandomStream::for_stream(seed, 0);

@@ -7,19 +7,38 @@
 //          a clipped per axis (box, the authors' version, which lets the defender run vD sqrt(2) on diagonals)
 //   disturbance: attacker velocity, |vA_vec| <= vA (clipped onto the disk)
 //   dynamics: p += v dt with v constant over the step, which is exact (no integrator needed)
-//   reward: -|pA - pD| after the move; +capture_reward on capture; -arrival_penalty on arrival
+//   reward: -distance_reward_weight |pA - pD| after the move (weight 1: the authors' reward); +capture_reward on
+//           capture; -arrival_penalty on arrival
 //   terminal: arrival (attacker in a destination) is checked before capture (|pA - pD| <= capture radius)
 //   truncated after max_steps (2000 at 200 Hz: 10 s)
 //   initial state: attacker uniform on [-0.99, 0.99]^2 outside the destinations, defender uniform on the same
 //   square at least the capture radius away from the attacker (rejection sampling).
+//   HJ-informed curriculum (boundary_starts, off by default): with probability `fraction` a start is drawn from
+//   that distribution conditioned on |V_1v1(start)| < band, i.e. near the HJ boundary between the attacker's and the
+//   defender's winning sets, where a policy has the least slack (rejection sampling in batches of kBoundaryBatch
+//   candidates, one value-function query per batch; after max_draws candidates without a hit the last candidate is
+//   taken and counted in boundary_start_misses()). The value function is handed in by set_start_value_function()
+//   (make_environment does it from a ValueFunctionCache); reset() throws while it is missing.
 #include <array>
+#include <cstdint>
+#include <string>
 #include <vector>
 
 #include "hjarl/common/config.hpp"
 #include "hjarl/hj/systems/shapes.hpp"
+#include "hjarl/hj/value_function_source.hpp"
 #include "hjarl/sim/environment.hpp"
 
 namespace hjarl::sim {
+
+// Config key `boundary_starts: {fraction, band, value_function, max_draws}` of the SIG env.
+struct BoundaryStartsConfig {
+  double fraction = 0.0;                   // probability that an episode starts near the HJ boundary; 0: off
+  double band = 0.05;                      // near: |V_1v1(xA, yA, xD, yD)| < band
+  std::string value_function = "sig_1v1";  // the 4D 1v1 reach-avoid value the band is measured on
+  int max_draws = 4096;                    // candidates per start before giving up (counted)
+  bool enabled() const { return fraction > 0.0; }
+};
 
 struct ReachAvoidSigConfig {
   double attacker_speed = 1.0;
@@ -33,6 +52,8 @@ struct ReachAvoidSigConfig {
   double spawn_half_width = 0.99;
   double capture_reward = 200.0;
   double arrival_penalty = 200.0;
+  double distance_reward_weight = 1.0;  // per-step reward -weight |pA - pD| (the authors': 1)
+  BoundaryStartsConfig boundary_starts;
 };
 
 // Reads the keys above from a map (all optional); throws config::ConfigError naming a bad key.
@@ -51,11 +72,20 @@ class ReachAvoidSig final : public Environment {
   StepResult step(std::span<const float> action, std::span<float> observation) override;
   std::span<const double> state() const override { return state_; }
   void set_state(std::span<const double> state, std::span<float> observation) override;
+  // The 4D value function of config().boundary_starts (not owned; nullptr detaches). Required by reset() when
+  // boundary starts are enabled; checked to have 4 dimensions.
+  void set_start_value_function(hj::ValueFunctionSource* vf);
+  // Starts drawn near the boundary, and those of them that took the fallback after max_draws candidates.
+  std::int64_t boundary_starts() const { return boundary_starts_; }
+  std::int64_t boundary_start_misses() const { return boundary_start_misses_; }
+  static constexpr int kBoundaryBatch = 32;
   // The attacker velocity applied in the last step (after clipping onto the disk).
   std::array<double, 2> last_attacker_velocity() const { return attacker_velocity_; }
 
  private:
   void observe(std::span<float> observation) const;
+  void draw_uniform_start(RandomStream& rng, double* x) const;
+  void draw_boundary_start(RandomStream& rng);
 
   ReachAvoidSigConfig config_;
   EnvSpec spec_;
@@ -63,6 +93,10 @@ class ReachAvoidSig final : public Environment {
   std::array<double, 2> attacker_velocity_{};
   std::array<double, 2> command_{};  // the source's raw output
   std::array<float, 4> observation_{};  // what the adversary reads
+  hj::ValueFunctionSource* start_vf_ = nullptr;
+  std::vector<double> candidates_;      // kBoundaryBatch x 4 (reserved once)
+  hj::ValueQueryResult start_values_;
+  std::int64_t boundary_starts_ = 0, boundary_start_misses_ = 0;
 };
 
 }  // namespace hjarl::sim

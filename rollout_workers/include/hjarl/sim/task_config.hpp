@@ -117,6 +117,13 @@ class ValueFunctionCache {
   std::map<std::string, std::shared_ptr<hj::ValueFunctionSource>, std::less<>> sources_;
 };
 
+// The environment of `task` with the value functions its start distribution needs taken from `value_functions`
+// (the SIG game's boundary_starts); the cache must outlive the environment. Same as make_environment(task) when
+// the task's starts need none.
+std::unique_ptr<Environment> make_environment(const TaskConfig& task, ValueFunctionCache& value_functions);
+// The value functions the environment's start distribution asks for (SIG with boundary_starts: its value function).
+std::vector<std::string> start_value_function_names(const TaskConfig& task);
+
 // The disturbance source of `task` (nullptr-free: kind none gives a NoDisturbance). Not yet bound: pass it to
 // Environment::set_disturbance, which checks it against the environment.
 std::unique_ptr<DisturbanceSource> make_disturbance(const TaskConfig& task, ValueFunctionCache& value_functions);

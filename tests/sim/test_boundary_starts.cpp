@@ -1,0 +1,215 @@
+// The SIG game's HJ-informed start distribution (boundary_starts) against the value function it samples from:
+// a hand-written value whose band |V| < b is a known slab (so the expected mixture is computed by hand, not by the
+// sampler's code), the coarse sig_1v1 solve checked through an independent interpolation, the fallback after
+// max_draws, the configuration's checks; and the distance weight of the per-step reward.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "hjarl/sim/basic_disturbances.hpp"
+#include "hjarl/sim/reach_avoid_sig.hpp"
+#include "hjarl/sim/task_config.hpp"
+#include "sim_test_support.hpp"
+
+namespace hjarl::sim {
+namespace {
+
+// V(xA, yA, xD, yD) = offset + xA (values only), or a constant; counts the queries and states asked.
+class SlabValue final : public hj::ValueFunctionSource {
+ public:
+  explicit SlabValue(double offset, bool constant = false) : offset_(offset), constant_(constant) {
+    info_.name = "slab";
+    grid_ = hj::Grid(hj::GridSpec{{-1, -1, -1, -1}, {1, 1, 1, 1}, {3, 3, 3, 3}, {}});
+  }
+  const hj::ValueFunctionInfo& info() const override { return info_; }
+  const hj::Grid& grid() const override { return grid_; }
+  void query(std::span<const double> states, const hj::ValueQueryOptions&, hj::ValueQueryResult& out) override {
+    const std::size_t n = states.size() / 4;
+    ++queries;
+    states_asked += static_cast<std::int64_t>(n);
+    out.state_dim = 4;
+    out.values.resize(n);
+    out.gradients.assign(4 * n, 0.0f);
+    out.in_bounds.assign(n, 1);
+    for (std::size_t k = 0; k < n; ++k)
+      out.values[k] = static_cast<float>(constant_ ? offset_ : offset_ + states[4 * k]);
+  }
+  std::int64_t queries = 0, states_asked = 0;
+
+ private:
+  double offset_;
+  bool constant_;
+  hj::ValueFunctionInfo info_;
+  hj::Grid grid_;
+};
+
+bool valid_start(const ReachAvoidSigConfig& c, std::span<const double> s) {
+  for (int i = 0; i < 4; ++i)
+    if (std::fabs(s[i]) > c.spawn_half_width) return false;
+  return !in_destination(c.destinations, s[0], s[1]) && std::hypot(s[0] - s[2], s[1] - s[3]) >= c.capture_radius;
+}
+
+TEST(SigBoundaryStarts, MixtureMatchesTheHandComputedProbabilityOfTheBand) {
+  // V = xA - 0.3, band 0.05: near the boundary means xA in (0.25, 0.35), a slab clear of the destination's
+  // x-range [0.6, 0.8]. Uniform starts: xA uniform over the square minus the destination, so
+  // p0 = P(|V| < 0.05) = (0.1 x 1.98) / (1.98^2 - 0.2^2); with fraction f the mixture gives f + (1 - f) p0.
+  ReachAvoidSigConfig c;
+  c.boundary_starts.fraction = 0.5;
+  c.boundary_starts.band = 0.05;
+  ReachAvoidSig env(c);
+  SlabValue v(-0.3);
+  env.set_start_value_function(&v);
+  RandomStream rng(2024);
+  std::vector<float> obs(4);
+  const int n = 20000;
+  int near = 0;
+  std::vector<int> bins(5, 0);  // xA of the near starts, over the band in 5 equal bins
+  double yA = 0, xD = 0, yD = 0;
+  for (int k = 0; k < n; ++k) {
+    env.reset(rng, obs);
+    const auto s = env.state();
+    ASSERT_TRUE(valid_start(c, s)) << "start " << k;
+    EXPECT_EQ(obs[0], static_cast<float>(s[0]));
+    if (std::fabs(s[0] - 0.3) < 0.05) {
+      ++near;
+      ++bins[static_cast<std::size_t>(std::min(4.0, std::floor((s[0] - 0.25) / 0.02)))];
+      yA += s[1];
+      xD += s[2];
+      yD += s[3];
+    }
+  }
+  const double p0 = 0.1 * 1.98 / (1.98 * 1.98 - 0.04);
+  const double expected = 0.5 + 0.5 * p0;
+  const double sd = std::sqrt(expected * (1 - expected) / n);
+  EXPECT_NEAR(static_cast<double>(near) / n, expected, 4 * sd);
+  EXPECT_EQ(env.boundary_start_misses(), 0);
+  EXPECT_NEAR(static_cast<double>(env.boundary_starts()) / n, 0.5, 4 * std::sqrt(0.25 / n));
+  // Inside the band the start is the uniform one conditioned on the band: xA flat over it, the other
+  // coordinates centred (uniform on [-0.99, 0.99], sd 0.57 each).
+  for (int b : bins) EXPECT_NEAR(static_cast<double>(b) / near, 0.2, 0.03);
+  const double sd_mean = 0.57 / std::sqrt(static_cast<double>(near));
+  EXPECT_NEAR(yA / near, 0.0, 4 * sd_mean);
+  EXPECT_NEAR(xD / near, 0.0, 4 * sd_mean);
+  EXPECT_NEAR(yD / near, 0.0, 4 * sd_mean);
+  // One query per batch of candidates: about 1 / p0 = 20 candidates per boundary start, under 2 batches.
+  EXPECT_LT(static_cast<double>(v.queries), 2.0 * env.boundary_starts());
+}
+
+TEST(SigBoundaryStarts, EveryBoundaryStartOfTheSolvedGameLiesInTheBand) {
+  // Through the task config and make_environment, as a training run builds it; each start checked against an
+  // interpolation of its own.
+  const auto task = read_task_config(
+      config::load_string("task: {name: reach_avoid_sig, seed: 3, env: {boundary_starts: {fraction: 1.0, band: 0.04, "
+                          "value_function: sig_1v1}}}",
+                          "test")
+          .root()
+          .child("task"));
+  EXPECT_EQ(start_value_function_names(task), std::vector<std::string>{"sig_1v1"});
+  ValueFunctionCache cache([](const std::string& name) -> std::shared_ptr<hj::ValueFunctionSource> {
+    return name == "sig_1v1" ? std::make_shared<hj::LocalValueFunction>(test::sig_1v1()) : nullptr;
+  });
+  auto env = make_environment(task, cache);
+  hj::LocalValueFunction check(test::sig_1v1());
+  hj::ValueQueryResult r;
+  RandomStream rng(9);
+  std::vector<float> obs(4);
+  int attacker_wins = 0;
+  const auto& c = std::get<ReachAvoidSigConfig>(task.env);
+  for (int k = 0; k < 300; ++k) {
+    env->reset(rng, obs);
+    ASSERT_TRUE(valid_start(c, env->state()));
+    check.query(env->state(), {}, r);
+    EXPECT_LT(std::fabs(r.values[0]), 0.04) << "start " << k;
+    attacker_wins += r.values[0] < 0;
+  }
+  // Both sides of the boundary are sampled.
+  EXPECT_GT(attacker_wins, 30);
+  EXPECT_LT(attacker_wins, 270);
+  EXPECT_EQ(static_cast<ReachAvoidSig&>(*env).boundary_start_misses(), 0);
+}
+
+TEST(SigBoundaryStarts, WithoutAHitTheLastCandidateIsTakenAndCounted) {
+  ReachAvoidSigConfig c;
+  c.boundary_starts.fraction = 1.0;
+  c.boundary_starts.max_draws = 40;  // one full batch of 32 and one of 8
+  ReachAvoidSig env(c);
+  SlabValue never(1.0, /*constant=*/true);
+  env.set_start_value_function(&never);
+  RandomStream rng(1);
+  std::vector<float> obs(4);
+  env.reset(rng, obs);
+  EXPECT_TRUE(valid_start(c, env.state()));
+  EXPECT_EQ(env.boundary_start_misses(), 1);
+  EXPECT_EQ(never.queries, 2);
+  EXPECT_EQ(never.states_asked, 40);
+}
+
+TEST(SigBoundaryStarts, OffByDefaultAndLeavesTheUniformStartsUnchanged) {
+  ReachAvoidSigConfig off;
+  EXPECT_FALSE(off.boundary_starts.enabled());
+  ReachAvoidSig a(off), b(off);
+  SlabValue v(-0.3);
+  b.set_start_value_function(&v);  // a value function alone changes nothing
+  RandomStream ra(77), rb(77);
+  std::vector<float> obs(4);
+  for (int k = 0; k < 50; ++k) {
+    a.reset(ra, obs);
+    b.reset(rb, obs);
+    for (int i = 0; i < 4; ++i) ASSERT_EQ(a.state()[i], b.state()[i]);
+  }
+  EXPECT_EQ(v.queries, 0);
+}
+
+TEST(SigBoundaryStarts, MissingValueFunctionAndBadKeysAreErrors) {
+  ReachAvoidSigConfig c;
+  c.boundary_starts.fraction = 0.3;
+  ReachAvoidSig env(c);
+  RandomStream rng(1);
+  std::vector<float> obs(4);
+  EXPECT_THROW(env.reset(rng, obs), std::logic_error);
+  const auto read = [](const std::string& env_yaml) {
+    return read_task_config(
+        config::load_string("task: {name: reach_avoid_sig, env: " + env_yaml + "}", "test").root().child("task"));
+  };
+  EXPECT_THROW(read("{boundary_starts: {fraction: 1.5}}"), config::ConfigError);
+  EXPECT_THROW(read("{boundary_starts: {band: 0}}"), config::ConfigError);
+  EXPECT_THROW(read("{boundary_starts: {fractoin: 0.5}}"), config::ConfigError);
+  EXPECT_THROW(read("{distance_reward_weight: -1}"), config::ConfigError);
+  const auto t = read("{boundary_starts: {fraction: 0.25, band: 0.1, max_draws: 64}, distance_reward_weight: 0.5}");
+  const auto& s = std::get<ReachAvoidSigConfig>(t.env);
+  EXPECT_EQ(s.boundary_starts.fraction, 0.25);
+  EXPECT_EQ(s.boundary_starts.band, 0.1);
+  EXPECT_EQ(s.boundary_starts.max_draws, 64);
+  EXPECT_EQ(s.boundary_starts.value_function, "sig_1v1");
+  EXPECT_EQ(s.distance_reward_weight, 0.5);
+  struct TwoD final : hj::ValueFunctionSource {
+    hj::ValueFunctionInfo i;
+    hj::Grid g{hj::GridSpec{{-1, -1}, {1, 1}, {3, 3}, {}}};
+    const hj::ValueFunctionInfo& info() const override { return i; }
+    const hj::Grid& grid() const override { return g; }
+    void query(std::span<const double>, const hj::ValueQueryOptions&, hj::ValueQueryResult&) override {}
+  } two_d;
+  EXPECT_THROW(env.set_start_value_function(&two_d), std::invalid_argument);
+}
+
+TEST(SigReward, DistanceTermIsScaledByItsWeight) {
+  for (const double w : {1.0, 0.25, 0.0}) {
+    ReachAvoidSigConfig c;
+    c.distance_reward_weight = w;
+    ReachAvoidSig env(c);
+    NoDisturbance none;
+    env.set_disturbance(&none);
+    RandomStream rng(5);
+    std::vector<float> obs(4);
+    env.reset(rng, obs);
+    const std::vector<double> s{-0.9, -0.9, 0.0, 0.0};
+    env.set_state(s, obs);
+    const float a[2] = {0.0f, 0.0f};
+    const auto r = env.step(a, obs);
+    EXPECT_NEAR(r.reward, -w * std::hypot(0.9, 0.9), 1e-12);
+  }
+}
+
+}  // namespace
+}  // namespace hjarl::sim
