@@ -1,5 +1,5 @@
 // Properties of the solver's implementation rather than of the mathematics: results do not depend on
-// the number of threads, the branch-free trigonometry matches libm, the padded line kernels agree with a
+// the number of threads, the branch-free trigonometry matches libm, the padded block kernels agree with a
 // direct per-node evaluation of the scheme.
 #include <gtest/gtest.h>
 #include <omp.h>
@@ -11,6 +11,7 @@
 #include "hjarl/hj/fast_trig.hpp"
 #include "hjarl/hj/hji_solver.hpp"
 #include "hjarl/hj/systems/air3d.hpp"
+#include "hjarl/hj/systems/isotropic.hpp"
 #include "hjarl/hj/systems/quadrotor_6d.hpp"
 #include "hjarl/hj/systems/sig_game.hpp"
 
@@ -69,10 +70,10 @@ TEST(SolverKernels, ResultsAreBitIdenticalForAnyThreadCount) {
   }
 }
 
-// The line kernel (padded, vectorised) against the scheme applied node by node with explicit ghost values.
-TEST(SolverKernels, OneEulerStepEqualsTheNodewiseNumericalHamiltonian) {
-  const Grid grid(GridSpec{{-6.0, -10.0, 0.0}, {20.0, 10.0, 2 * M_PI}, {13, 11, 9}, {false, false, true}});
-  const Air3d sys(Air3dParams{});
+// The block kernel (lines or planes, padded, vectorised) against the scheme applied node by node with
+// explicit ghost values, for one forward-Euler step from a noisy target on a 3D grid.
+template <class S>
+void expect_one_euler_step_equals_nodewise_scheme(const Grid& grid, const S& sys) {
   std::mt19937 rng(5);
   std::uniform_real_distribution<float> noise(-0.3f, 0.3f);
   ReachabilityProblem problem;
@@ -135,6 +136,24 @@ TEST(SolverKernels, OneEulerStepEqualsTheNodewiseNumericalHamiltonian) {
         worst = std::max(worst, std::fabs(expected - result.values[grid.flat(node)]));
       }
   EXPECT_LT(worst, 2e-5);
+}
+
+// Short last lines: blocks are planes of the last two dimensions (air3d's heading, the last, periodic).
+TEST(SolverKernels, OneEulerStepEqualsTheNodewiseNumericalHamiltonian) {
+  const Grid grid(GridSpec{{-6.0, -10.0, 0.0}, {20.0, 10.0, 2 * M_PI}, {13, 11, 9}, {false, false, true}});
+  expect_one_euler_step_equals_nodewise_scheme(grid, Air3d(Air3dParams{}));
+}
+
+// Planes whose first dimension (the second-to-last) is the periodic one.
+TEST(SolverKernels, PlaneBlocksWrapAPeriodicSecondToLastDimension) {
+  const Grid grid(GridSpec{{-1.0, -1.0, -1.0}, {1.0, 1.0, 1.0}, {7, 12, 10}, {false, true, false}});
+  expect_one_euler_step_equals_nodewise_scheme(grid, Isotropic<3>(0.7, 0.4));
+}
+
+// Lines long enough to be blocks on their own (no planes), periodic outer dimension.
+TEST(SolverKernels, LineBlocksAgreeWithTheNodewiseScheme) {
+  const Grid grid(GridSpec{{-1.0, -1.0, -1.0}, {1.0, 1.0, 1.0}, {6, 5, 70}, {true, false, false}});
+  expect_one_euler_step_equals_nodewise_scheme(grid, Isotropic<3>(0.7, 0.4));
 }
 
 // A max-over-time value can never exceed the largest cost on the grid when the ghosts cannot add any

@@ -2,9 +2,9 @@
 // The HJI level-set solver: Lax-Friedrichs numerical Hamiltonian over upwind derivatives, integrated
 // with a TVD Runge-Kutta scheme at a CFL time step (reachability_problem.hpp states the equation).
 //
-// Work is organised by grid lines along the last (contiguous) dimension: for every line the
-// one-sided derivatives of all dimensions are formed from neighbouring lines, so inner loops run
-// over contiguous memory and vectorise; lines are shared among threads (OpenMP). All buffers are
+// Work is organised by blocks of the last (contiguous) dimension or two: for every block the
+// one-sided derivatives of all dimensions are formed from neighbouring blocks, so inner loops run
+// over contiguous memory and vectorise; blocks are shared among threads (OpenMP). All buffers are
 // allocated before the first step: time stepping allocates nothing.
 #include <algorithm>
 #include <chrono>
@@ -121,13 +121,20 @@ inline double cfl_time_step(const Grid& grid, const DissipationOverGrid& bounds,
   return settings.cfl / rate;
 }
 
-// Per-thread buffers for one grid line.
-struct LineWorkspace {
-  std::vector<float> padded;  // the line itself with ghost cells at both ends
-  std::vector<float> ghosts;  // extrapolated neighbour lines of non-periodic dimensions
-  std::vector<float> dm, dp;  // one-sided derivatives, N x n_last
-  std::vector<float> coord;   // coordinates of the last dimension
-  std::vector<float> rate;    // numerical Hamiltonian of each node of the line
+// Work is cut into blocks of the last one or two dimensions (contiguous in memory). Lines shorter than
+// this are merged with the second-to-last dimension into planes: on the quadrotor's 15-node lines the
+// per-block set-up (neighbour pointers, ghost cells, loop entry) cost as much as the arithmetic.
+inline constexpr int kMergeLinesShorterThan = 64;
+
+// Per-thread buffers for one block.
+struct BlockWorkspace {
+  std::vector<float> rows_padded;        // the block's lines along the last dimension, ghost cells at both ends
+  std::vector<float> last_dm, last_dp;   // last-dimension derivatives in rows_padded's layout (planes only)
+  std::vector<float> plane_padded;       // the plane with ghost lines along the second-to-last dimension
+  std::vector<float> ghosts;             // extrapolated neighbour blocks of non-periodic outer dimensions
+  std::vector<float> dm, dp;             // one-sided derivatives, N x padded block
+  std::vector<float> coord;              // coordinates of the last two dimensions, 2 x padded block
+  std::vector<float> rate;               // numerical Hamiltonian of each node of the block
 };
 
 struct StageIo {
@@ -148,7 +155,10 @@ class StageKernel {
   StageKernel(const Grid& grid, const S& sys, const ReachabilityProblem& problem, const DissipationOverGrid& bounds,
               BoundaryCondition boundary)
       : grid_(grid), sys_(sys), problem_(problem), boundary_(boundary), n_last_(grid.points(N - 1)),
-        n_pad_(padded_length(n_last_)) {
+        block_dims_(N >= 2 && n_last_ < kMergeLinesShorterThan ? 2 : 1),
+        n_rows_(block_dims_ == 2 ? grid.points(N - 2) : 1), block_(n_rows_ * n_last_),
+        block_pad_(padded_length(block_)), row_span_(n_last_ + 2 * G),
+        rows_loop_(n_rows_ == 1 ? block_pad_ : padded_length(n_rows_ * row_span_)) {
     for (int d = 0; d < N; ++d) {
       inv_dx_[d] = static_cast<float>(1.0 / grid.spacing(d));
       alpha_global_[d] = bounds.alpha_max[d];
@@ -160,62 +170,124 @@ class StageKernel {
                                     std::to_string(G + 1));
   }
 
-  LineWorkspace make_workspace() const {
-    LineWorkspace w;
-    w.padded.assign(n_pad_ + 2 * G, 0.0f);
-    w.ghosts.assign(static_cast<std::size_t>(2 * G) * n_pad_, 0.0f);
-    w.dm.assign(static_cast<std::size_t>(N) * n_pad_, 0.0f);
-    w.dp.assign(static_cast<std::size_t>(N) * n_pad_, 0.0f);
-    w.rate.assign(n_pad_, 0.0f);
-    w.coord.resize(n_pad_);
-    // Lanes past the end repeat the last coordinate: their garbage stays finite.
-    for (int j = 0; j < n_pad_; ++j) w.coord[j] = static_cast<float>(grid_.coordinate(N - 1, std::min(j, n_last_ - 1)));
+  BlockWorkspace make_workspace() const {
+    BlockWorkspace w;
+    const std::size_t bp = static_cast<std::size_t>(block_pad_);
+    // Derivative loops run to a padded length and read up to 2G + kLinePad values past their last node.
+    const std::size_t rows_len = static_cast<std::size_t>(rows_loop_) + 2 * G;
+    w.rows_padded.assign(rows_len, 0.0f);
+    if (n_rows_ > 1) {
+      w.last_dm.assign(rows_len, 0.0f);
+      w.last_dp.assign(rows_len, 0.0f);
+      w.plane_padded.assign(static_cast<std::size_t>(n_rows_ + 2 * G) * n_last_ + kLinePad, 0.0f);
+    }
+    w.ghosts.assign(static_cast<std::size_t>(2 * G) * bp, 0.0f);
+    w.dm.assign(static_cast<std::size_t>(N) * bp, 0.0f);
+    w.dp.assign(static_cast<std::size_t>(N) * bp, 0.0f);
+    w.rate.assign(bp, 0.0f);
+    // Lanes past the block's end repeat its last node's coordinates: their garbage stays finite.
+    w.coord.assign(2 * bp, 0.0f);
+    for (int j = 0; j < block_pad_; ++j) {
+      const int node = std::min(j, block_ - 1);
+      w.coord[bp + j] = static_cast<float>(grid_.coordinate(N - 1, node % n_last_));
+      if (block_dims_ == 2) w.coord[j] = static_cast<float>(grid_.coordinate(N - 2, node / n_last_));
+    }
     return w;
   }
 
-  // One Runge-Kutta stage over every line; returns max |out - initial| when io.track_change.
-  float run(const StageIo& io, std::vector<LineWorkspace>& workspaces) const {
-    const Index lines = grid_.size() / n_last_;
+  // One Runge-Kutta stage over every block; returns max |out - initial| when io.track_change.
+  float run(const StageIo& io, std::vector<BlockWorkspace>& workspaces) const {
+    const Index blocks = grid_.size() / block_;
     float change = 0.0f;
     // Small grids stay on one thread: a stage is then shorter than the threads' barrier costs.
 #pragma omp parallel reduction(max : change) if (grid_.size() >= kParallelNodes)
     {
-      LineWorkspace& w = workspaces[omp_get_thread_num()];
+      BlockWorkspace& w = workspaces[omp_get_thread_num()];
 #pragma omp for schedule(static)
-      for (Index line = 0; line < lines; ++line) change = std::max(change, run_line(io, line, w));
+      for (Index block = 0; block < blocks; ++block) change = std::max(change, run_block(io, block, w));
     }
     return change;
   }
 
  private:
-  float run_line(const StageIo& io, Index line, LineWorkspace& w) const {
+  // The ghost line at `distance` >= 1 cells past an edge line, from the edge and its inner neighbour.
+  void fill_ghost_line(const float* edge, const float* inner, int distance, int n, float* ghost) const {
+    if (boundary_ == BoundaryCondition::constant) {
+      for (int j = 0; j < n; ++j) ghost[j] = edge[j];
+    } else {
+      for (int j = 0; j < n; ++j) ghost[j] = extrapolate_away_from_zero(edge[j], inner[j], distance);
+    }
+  }
+
+  // D-, D+ along the last dimension for every line of the block.
+  void last_dimension_derivatives(const float* block, BlockWorkspace& w) const {
+    float* pad = w.rows_padded.data();
+    const bool periodic = grid_.periodic(N - 1);
+    for (int row = 0; row < n_rows_; ++row) {
+      const float* v = block + static_cast<Index>(row) * n_last_;
+      float* line = pad + static_cast<std::size_t>(row) * row_span_;
+      for (int j = 0; j < n_last_; ++j) line[G + j] = v[j];
+      for (int k = 1; k <= G; ++k) {
+        if (periodic) {
+          line[G - k] = v[n_last_ - k];
+          line[G + n_last_ - 1 + k] = v[k - 1];
+        } else {
+          line[G - k] = ghost_value(boundary_, v[0], v[1], k);
+          line[G + n_last_ - 1 + k] = ghost_value(boundary_, v[n_last_ - 1], v[n_last_ - 2], k);
+        }
+      }
+    }
+    const float* rows[2 * G + 1];
+    for (int k = 0; k <= 2 * G; ++k) rows[k] = pad + k;
+    float* dm = &w.dm[static_cast<std::size_t>(N - 1) * block_pad_];
+    float* dp = &w.dp[static_cast<std::size_t>(N - 1) * block_pad_];
+    if (n_rows_ == 1) {
+      line_derivatives<Scheme>(rows, rows_loop_, inv_dx_[N - 1], dm, dp);
+      return;
+    }
+    // One loop over all lines with their ghost cells in between, then the ghosts' lanes are dropped.
+    line_derivatives<Scheme>(rows, rows_loop_, inv_dx_[N - 1], w.last_dm.data(), w.last_dp.data());
+    for (int row = 0; row < n_rows_; ++row) {
+      const float* m = &w.last_dm[static_cast<std::size_t>(row) * row_span_];
+      const float* p = &w.last_dp[static_cast<std::size_t>(row) * row_span_];
+      std::copy(m, m + n_last_, dm + static_cast<std::size_t>(row) * n_last_);
+      std::copy(p, p + n_last_, dp + static_cast<std::size_t>(row) * n_last_);
+    }
+  }
+
+  // D-, D+ along the second-to-last dimension of a plane block: the plane gets G ghost lines on each side.
+  void plane_dimension_derivatives(const float* block, BlockWorkspace& w) const {
+    constexpr int d = N >= 2 ? N - 2 : 0;
+    const int n = n_last_;
+    float* plane = w.plane_padded.data();
+    std::copy(block, block + block_, plane + static_cast<std::size_t>(G) * n);
+    auto line = [&](int i) { return plane + static_cast<std::size_t>(G + i) * n; };  // i in -G .. n_rows + G - 1
+    for (int k = 1; k <= G; ++k) {
+      if (grid_.periodic(d)) {
+        std::copy(line(n_rows_ - k), line(n_rows_ - k) + n, line(-k));
+        std::copy(line(k - 1), line(k - 1) + n, line(n_rows_ - 1 + k));
+      } else {
+        fill_ghost_line(line(0), line(1), k, n, line(-k));
+        fill_ghost_line(line(n_rows_ - 1), line(n_rows_ - 2), k, n, line(n_rows_ - 1 + k));
+      }
+    }
+    const float* rows[2 * G + 1];
+    for (int k = 0; k <= 2 * G; ++k) rows[k] = plane + static_cast<std::size_t>(k) * n;
+    line_derivatives<Scheme>(rows, block_pad_, inv_dx_[d], &w.dm[static_cast<std::size_t>(d) * block_pad_],
+                             &w.dp[static_cast<std::size_t>(d) * block_pad_]);
+  }
+
+  float run_block(const StageIo& io, Index block, BlockWorkspace& w) const {
     int m[kMaxDims] = {};
-    const Index base = line * n_last_;
+    const Index base = block * block_;
     grid_.unflatten(base, m);
     const float* V = io.source;
 
-    // Last dimension: copy the line into a padded buffer and fill its ghost cells.
-    {
-      float* pad = w.padded.data();
-      for (int j = 0; j < n_last_; ++j) pad[G + j] = V[base + j];
-      for (int k = 1; k <= G; ++k) {
-        if (grid_.periodic(N - 1)) {
-          pad[G - k] = V[base + n_last_ - k];
-          pad[G + n_last_ - 1 + k] = V[base + k - 1];
-        } else {
-          pad[G - k] = ghost_value(boundary_, pad[G], pad[G + 1], k);
-          pad[G + n_last_ - 1 + k] = ghost_value(boundary_, pad[G + n_last_ - 1], pad[G + n_last_ - 2], k);
-        }
-      }
-      float* dm = &w.dm[static_cast<std::size_t>(N - 1) * n_pad_];
-      float* dp = &w.dp[static_cast<std::size_t>(N - 1) * n_pad_];
-      const float* rows[2 * G + 1];
-      for (int k = 0; k <= 2 * G; ++k) rows[k] = pad + k;
-      line_derivatives<Scheme>(rows, n_pad_, inv_dx_[N - 1], dm, dp);
-    }
+    last_dimension_derivatives(V + base, w);
+    if (block_dims_ == 2) plane_dimension_derivatives(V + base, w);
 
-    // Other dimensions: neighbour lines at offsets -G..G, wrapped or extrapolated off the edges.
-    for (int d = 0; d < N - 1; ++d) {
+    // Outer dimensions: neighbour blocks at offsets -G..G, wrapped or extrapolated off the edges.
+    for (int d = 0; d < N - block_dims_; ++d) {
       const float* rows[2 * G + 1];
       const int n = grid_.points(d);
       const Index stride = grid_.stride(d);
@@ -232,47 +304,54 @@ class StageKernel {
           const int distance = i < 0 ? -i : i - (n - 1);
           const float* e = V + base + (edge - m[d]) * stride;
           if (boundary_ == BoundaryCondition::constant) {
-            rows[k + G] = e;  // the ghost line is the edge line itself
+            rows[k + G] = e;  // the ghost block is the edge block itself
             continue;
           }
-          const float* in = V + base + (inner - m[d]) * stride;
-          float* ghost = &w.ghosts[static_cast<std::size_t>(k + G - (k > 0 ? 1 : 0)) * n_pad_];
-          for (int j = 0; j < n_pad_; ++j) ghost[j] = extrapolate_away_from_zero(e[j], in[j], distance);
+          float* ghost = &w.ghosts[static_cast<std::size_t>(k + G - (k > 0 ? 1 : 0)) * block_pad_];
+          fill_ghost_line(e, V + base + (inner - m[d]) * stride, distance, block_pad_, ghost);
           rows[k + G] = ghost;
         }
       }
-      float* __restrict dm = &w.dm[static_cast<std::size_t>(d) * n_pad_];
-      float* __restrict dp = &w.dp[static_cast<std::size_t>(d) * n_pad_];
-      line_derivatives<Scheme>(rows, n_pad_, inv_dx_[d], dm, dp);
+      float* __restrict dm = &w.dm[static_cast<std::size_t>(d) * block_pad_];
+      float* __restrict dp = &w.dp[static_cast<std::size_t>(d) * block_pad_];
+      line_derivatives<Scheme>(rows, block_pad_, inv_dx_[d], dm, dp);
+    }
+
+    if (block_dims_ == 1 && N >= 2) {
+      const float x = static_cast<float>(grid_.coordinate(N >= 2 ? N - 2 : 0, m[N >= 2 ? N - 2 : 0]));
+      std::fill(w.coord.begin(), w.coord.begin() + block_pad_, x);
     }
 
     // Lax-Friedrichs numerical Hamiltonian, the Runge-Kutta combination and the mode's projection.
     switch (problem_.mode) {
-      case ProblemMode::brs: return finish_line<ProblemMode::brs>(io, base, m, w);
-      case ProblemMode::brt: return finish_line<ProblemMode::brt>(io, base, m, w);
+      case ProblemMode::brs: return finish_block<ProblemMode::brs>(io, base, m, w);
+      case ProblemMode::brt: return finish_block<ProblemMode::brt>(io, base, m, w);
       case ProblemMode::reach_avoid:
-        return problem_.avoid.empty() ? finish_line<ProblemMode::reach_avoid, false>(io, base, m, w)
-                                      : finish_line<ProblemMode::reach_avoid, true>(io, base, m, w);
-      case ProblemMode::max_over_time: return finish_line<ProblemMode::max_over_time>(io, base, m, w);
+        return problem_.avoid.empty() ? finish_block<ProblemMode::reach_avoid, false>(io, base, m, w)
+                                      : finish_block<ProblemMode::reach_avoid, true>(io, base, m, w);
+      case ProblemMode::max_over_time: return finish_block<ProblemMode::max_over_time>(io, base, m, w);
     }
     return 0.0f;
   }
 
   template <ProblemMode kMode, bool kAvoid = false>
-  float finish_line(const StageIo& io, Index base, const int* m, LineWorkspace& w) const {
+  float finish_block(const StageIo& io, Index base, const int* m, BlockWorkspace& w) const {
     if constexpr (std::is_trivially_copyable_v<S>) {
       // A local copy of the system: its parameters are then provably loop-invariant and the loop vectorises.
       const S local = sys_;
-      return finish_line_with<kMode, kAvoid>(local, io, base, m, w);
+      return finish_block_with<kMode, kAvoid>(local, io, base, m, w);
     } else {
-      return finish_line_with<kMode, kAvoid>(sys_, io, base, m, w);
+      return finish_block_with<kMode, kAvoid>(sys_, io, base, m, w);
     }
   }
 
   template <ProblemMode kMode, bool kAvoid>
-  HJARL_INLINE float finish_line_with(const S& sys, const StageIo& io, Index base, const int* m, LineWorkspace& w) const {
+  HJARL_INLINE float finish_block_with(const S& sys, const StageIo& io, Index base, const int* m,
+                                       BlockWorkspace& w) const {
+    // The block's coordinates: dimensions before the last two are fixed, the last two vary per node.
+    constexpr int kFixed = N >= 2 ? N - 2 : 0;
     float x[N];
-    for (int d = 0; d < N - 1; ++d) x[d] = static_cast<float>(grid_.coordinate(d, m[d]));
+    for (int d = 0; d < kFixed; ++d) x[d] = static_cast<float>(grid_.coordinate(d, m[d]));
     const float* __restrict l = problem_.target.data() + base;
     const float* __restrict g = kAvoid ? problem_.avoid.data() + base : nullptr;
     const float* V0 = io.initial + base;
@@ -280,13 +359,15 @@ class StageKernel {
     float* out = io.out + base;
     const float* __restrict dm = w.dm.data();
     const float* __restrict dp = w.dp.data();
-    const float* __restrict coord = w.coord.data();
+    const float* __restrict coord_second = w.coord.data();
+    const float* __restrict coord_last = w.coord.data() + block_pad_;
     float* __restrict rate = w.rate.data();
-    const int n = n_pad_;
+    const int n = block_pad_;
     for (int j = 0; j < n; ++j) {
       float xj[N], p[N], alpha[N];
-      for (int d = 0; d < N - 1; ++d) xj[d] = x[d];
-      xj[N - 1] = coord[j];
+      for (int d = 0; d < kFixed; ++d) xj[d] = x[d];
+      if constexpr (N >= 2) xj[N - 2] = coord_second[j];
+      xj[N - 1] = coord_last[j];
       for (int d = 0; d < N; ++d) p[d] = 0.5f * (dm[d * n + j] + dp[d * n + j]);
       if constexpr (kLocal) {
         dissipation_bounds(sys, xj, alpha);
@@ -300,7 +381,7 @@ class StageKernel {
     }
     const float a = io.weight_of_initial, b = 1.0f - io.weight_of_initial, dt = io.dt;
     float change = 0.0f;
-    for (int j = 0; j < n_last_; ++j) {
+    for (int j = 0; j < block_; ++j) {
       const float v0 = V0[j];
       float v = a * v0 + b * (Vs[j] + dt * rate[j]);
       if constexpr (kMode == ProblemMode::reach_avoid) {
@@ -320,7 +401,12 @@ class StageKernel {
   const ReachabilityProblem& problem_;
   const BoundaryCondition boundary_;
   const int n_last_;
-  const int n_pad_;
+  const int block_dims_;  // 1: blocks are lines of the last dimension; 2: planes of the last two
+  const int n_rows_;      // lines per block
+  const int block_;       // nodes per block
+  const int block_pad_;   // block_ rounded up to whole vector widths
+  const int row_span_;    // a line with its ghost cells
+  const int rows_loop_;   // length of the last dimension's derivative loop
   float inv_dx_[N];
   float alpha_global_[N];
 };
@@ -347,7 +433,7 @@ SolveResult solve_with(const Grid& grid, const S& sys, const ReachabilityProblem
     if (problem.mode == ProblemMode::reach_avoid && !problem.avoid.empty()) v = std::max(v, problem.avoid[k]);
     v0[k] = v;
   }
-  std::vector<LineWorkspace> workspaces;
+  std::vector<BlockWorkspace> workspaces;
   for (int t = 0; t < omp_get_max_threads(); ++t) workspaces.push_back(kernel.make_workspace());
 
   const bool saving = time.save_interval > 0.0;
