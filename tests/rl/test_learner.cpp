@@ -260,6 +260,29 @@ TEST(Learner, ConfigErrorsNameTheField) {
   EXPECT_THROW(c.validate(), std::invalid_argument);
 }
 
+TEST(Learner, LogStdScheduleCapsTheLogStdOnTheLinearCeiling) {
+  LearnerConfig c = small_config();
+  c.log_std_init = 0.0;
+  c.log_std_final = -3.0;  // three updates: ceilings -1, -2, -3
+  c.validate();
+  EXPECT_DOUBLE_EQ(c.log_std_ceiling(0), 0.0);
+  EXPECT_DOUBLE_EQ(c.log_std_ceiling(1), -1.0);
+  EXPECT_DOUBLE_EQ(c.log_std_ceiling(3), -3.0);
+  EXPECT_DOUBLE_EQ(c.log_std_ceiling(10), -3.0);  // flat after the last update
+  EXPECT_TRUE(std::isinf(small_config().log_std_ceiling(2)));  // off by default
+  Rig rig(c);
+  rig.learner.publish_weights();
+  for (int u = 1; u <= 3; ++u) {
+    rig.send(make_batch("worker/0", static_cast<std::uint64_t>(u - 1), static_cast<std::uint64_t>(u - 1), 3, 20 + u));
+    ASSERT_TRUE(rig.learner.update());
+    const auto log_std = rig.learner.model().log_std();
+    // A learning rate of 1e-2 moves the log-std by about 1e-2 per step: the cap, not the gradient, sets it here.
+    for (Index i = 0; i < log_std.size(); ++i) EXPECT_FLOAT_EQ(log_std[i], static_cast<float>(-u)) << "update " << u;
+  }
+  c.log_std_final = 0.5;  // above the initial value: not a falling ceiling
+  EXPECT_THROW(c.validate(), std::invalid_argument);
+}
+
 fs::path fresh_dir(const std::string& name) {
   const fs::path dir = fs::temp_directory_path() / ("hjarl_test_learner_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(dir);

@@ -144,6 +144,8 @@ void LearnerConfig::validate() const {
           "must be at least one update's num_envs x num_steps = " + std::to_string(num_envs * num_steps));
   require(network.obs_dim >= 1 && network.act_dim >= 1, "network", "obs_dim and act_dim must be positive");
   require(std::isfinite(log_std_init), "log_std_init", "must be finite");
+  require(std::isnan(log_std_final) || (std::isfinite(log_std_final) && log_std_final <= log_std_init), "log_std_final",
+          "must be finite and <= log_std_init (or unset)");
   require(observation_clip > 0, "observation_clip", "must be positive");
   require(reward_scale > 0 && std::isfinite(reward_scale), "reward_scale", "must be positive and finite");
   require(checkpoint_every >= 0, "checkpoint_every", "must be >= 0");
@@ -303,6 +305,11 @@ bool Learner::update(const StopPredicate& stop) {
   if (config_.trains_protagonist(update_)) {
     buffer_.compute_advantages(config_.ppo.gamma, config_.ppo.gae_lambda);
     ppo = ppo_update(model_, optimiser_, buffer_, config_.ppo, rates, rng_, workspace_);
+    if (config_.schedules_log_std()) {
+      const auto cap = static_cast<float>(config_.log_std_ceiling(update_ + 1));
+      auto log_std = model_.log_std();
+      for (Index i = 0; i < log_std.size(); ++i) log_std[i] = std::min(log_std[i], cap);
+    }
   }
   if (config_.trains_adversaries(update_)) {
     for (int k = 0; k < num_adversaries(); ++k) {
@@ -323,6 +330,12 @@ bool Learner::update(const StopPredicate& stop) {
              lag_count, rates);
   stats_.publish(last_stats_);
   return true;
+}
+
+double LearnerConfig::log_std_ceiling(std::int64_t updates_done) const {
+  if (!schedules_log_std()) return std::numeric_limits<double>::infinity();
+  const double frac = std::min(1.0, static_cast<double>(updates_done) / static_cast<double>(std::max<std::int64_t>(1, num_updates())));
+  return log_std_init + (log_std_final - log_std_init) * frac;
 }
 
 void Learner::fill_buffer(const std::vector<ExperienceBatchData>& batches) {

@@ -111,6 +111,7 @@ TrainConfig read_train_config(const config::Document& doc_in) {
     l.network.activation = policy->get_enum("activation", {"tanh", "relu"}, "tanh") == "relu" ? nn::Activation::relu
                                                                                               : nn::Activation::tanh;
     l.log_std_init = policy->get_in_range("log_std_init", -20.0, 5.0, 0.0);
+    if (policy->has("log_std_final")) l.log_std_final = policy->get_in_range("log_std_final", -20.0, 5.0);
     l.normalize_observations = policy->get<bool>("normalize_observations", false);
     l.observation_clip = policy->get_positive("observation_clip", 10.0);
     l.normalize_rewards = policy->get<bool>("normalize_rewards", false);

@@ -34,9 +34,11 @@
 // adversaries are separated from k's by their ends, whose flags stop GAE), and PPO takes k's samples only, with
 // minibatches of about the configured size. Checkpoints add every adversary's parameters and both Adam states.
 #include <chrono>
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <limits>
 #include <map>
 #include <memory>
 #include <random>
@@ -75,6 +77,10 @@ struct LearnerConfig {
   std::int64_t total_steps = 1'000'000;  // the run makes floor(total_steps / (E T)) updates (CleanRL's num_iterations)
   nn::ActorCriticSpec network;       // obs_dim and act_dim are the task's
   double log_std_init = 0.0;         // CleanRL 0; the paper's quadrotor -0.5
+  // Exploration schedule (off: NaN, the log-std is learned freely): after update u (1-based) of N the policy's
+  // log-std is capped at log_std_ceiling(u) = log_std_init + (log_std_final - log_std_init) min(1, u / N), so the
+  // noise the policy trains under falls linearly to exp(log_std_final) by the end (the gradient may still lower it).
+  double log_std_final = std::numeric_limits<double>::quiet_NaN();
   PpoConfig ppo;
   AdversaryConfig adversary;            // rarl, rap
   bool normalize_observations = false;  // running mean/std of observations (travels with the weights)
@@ -103,6 +109,9 @@ struct LearnerConfig {
   }
   // Throws std::invalid_argument naming the first field out of range.
   void validate() const;
+  bool schedules_log_std() const { return !std::isnan(log_std_final); }
+  // The cap on the log-std after `updates_done` updates (+inf when not scheduled).
+  double log_std_ceiling(std::int64_t updates_done) const;
 };
 
 // What a checkpoint folder holds besides the learner's own files: named byte buffers (file name -> bytes).

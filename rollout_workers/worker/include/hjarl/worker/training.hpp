@@ -13,7 +13,8 @@
 //   task:       hjarl_sim's task section (task_config.hpp) without `seed` (run.seed is the one seed); without a
 //               disturbance section the algorithm's default is used
 //   rollout:    num_envs (over all workers; a multiple of run.workers), num_steps
-//   policy:     actor_hidden, critic_hidden, activation (tanh | relu), log_std_init, normalize_observations,
+//   policy:     actor_hidden, critic_hidden, activation (tanh | relu), log_std_init, log_std_final (a falling cap on
+//               the log-std, rl::LearnerConfig::log_std_final), normalize_observations,
 //               observation_clip, normalize_rewards, reward_scale
 //   ppo:        PpoConfig's fields by their names (learning_rate, ..., target_kl_factor, adam_eps)
 //   adversary:  rarl and rap only (rl::AdversaryConfig): count (rap, default 2; rarl 1), protagonist_updates (10),
