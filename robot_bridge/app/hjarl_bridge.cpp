@@ -89,7 +89,7 @@ int main(int argc, char** argv) {
   cli.add_option("--capture-radius", capture, "m")->capture_default_str();
   cli.add_option("--time-limit", time_limit, "s per game")->capture_default_str();
   cli.add_option("--stale-after", o.game.safety.stale_after, "s without odometry before stopping")->capture_default_str();
-  cli.add_option("--estop-topic", o.estop_topic, "any sample stops both robots (geometry_msgs/Twist)")->capture_default_str();
+  cli.add_option("--estop-topic", o.estop_topic, "std_msgs/Bool: data true stops both robots (latched)")->capture_default_str();
   cli.add_option("--log", o.log_path, "JSON-lines file, one line per game (appended)")->capture_default_str();
   cli.add_option("--games", o.games, "games to play")->capture_default_str();
   cli.add_option("--pause", o.pause_between_games, "s of zero commands between games")->capture_default_str();

@@ -123,9 +123,12 @@ int BridgeApp::run() {
           if (fresh[0] && fresh[1]) reported.notify_one();
         });
   }
+  // std_msgs/Bool: true stops both robots (latched); false changes nothing.
   std::atomic<bool> estop{false};
-  dds::Reader<Twist> estop_reader(participant, options_.estop_topic, dds::TopicKind::ros2_default,
-                                  [&](Twist&, const dds::SampleInfo&) { estop.store(true); });
+  dds::Reader<std_msgs::msg::Bool> estop_reader(participant, options_.estop_topic, dds::TopicKind::ros2_default,
+                                                [&](std_msgs::msg::Bool& m, const dds::SampleInfo&) {
+                                                  if (estop_requested(m)) estop.store(true);
+                                                });
 
   spdlog::info("bridge: defender {} on {}, attacker {} on {}, domain {}, {} Hz, games to {}",
                runner.record().defender.empty() ? options_.defender : runner.record().defender,

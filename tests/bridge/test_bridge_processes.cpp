@@ -237,19 +237,31 @@ TEST_F(BridgeProcesses, SigtermOfTheBridgeStopsTheRobots) {
   EXPECT_EQ(g[0]["stop_reason"], "shutdown");
 }
 
+// The e-stop is std_msgs/Bool on rt/hjarl/estop: false changes nothing (the robots keep driving), true stops both.
 TEST_F(BridgeProcesses, EstopStopsBothRobots) {
   start_sim("-0.9,-0.9,0.0", "-0.9,0.9,0.0");
-  hjarl::dds::Writer<Twist> estop(participant(), "rt/hjarl/estop", hjarl::dds::TopicKind::ros2_default);
+  hjarl::dds::Writer<std_msgs::msg::Bool> estop(participant(), "rt/hjarl/estop", hjarl::dds::TopicKind::ros2_default);
   start_bridge();
   ASSERT_TRUE(hjarl::dds::wait_until([&] { return reported_velocity("att").first > 0.0; }, 10s));
   ASSERT_TRUE(estop.wait_for_readers(1, 5s));
-  estop.write(Twist{});
+  std_msgs::msg::Bool b;
+  b.data(false);
+  estop.write(b);
+  estop.get().wait_for_acknowledgments(eprosima::fastrtps::Duration_t(2, 0));
+  std::this_thread::sleep_for(300ms);  // six ticks with the false sample delivered
+  ASSERT_EQ(bridge_->wait_exit(20ms), -1) << "the bridge exited on e-stop false";
+  EXPECT_GT(reported_velocity("def").first, 0.0);
+  EXPECT_GT(reported_velocity("att").first, 0.0);
+  b.data(true);
+  estop.write(b);
   EXPECT_EQ(bridge_->wait_exit(5s), 3);
   const auto report = stop_sim();
+  ASSERT_EQ(report.size(), 2u);
   for (const auto& [ns, j] : report) EXPECT_EQ(j["last_command"], nlohmann::json({0.0, 0.0})) << ns;
   const auto g = games();
   ASSERT_EQ(g.size(), 1u);
   EXPECT_EQ(g[0]["stop_reason"], "estop");
+  EXPECT_GT(g[0]["length"].get<int>(), 6);  // the false sample did not end the game
 }
 
 // Protocol mode (--starts): the game begins once both robots have stood at the listed start for a second.

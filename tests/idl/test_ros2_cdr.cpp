@@ -15,6 +15,8 @@
 #include "nav_msgs/msg/OdometryPubSubTypes.h"
 #include "geometry_msgs/msg/Twist.h"
 #include "geometry_msgs/msg/TwistPubSubTypes.h"
+#include "std_msgs/msg/Bool.h"
+#include "std_msgs/msg/BoolPubSubTypes.h"
 
 namespace {
 
@@ -65,6 +67,7 @@ Message deserialize(const std::vector<unsigned char>& bytes) {
 TEST(Ros2Cdr, TypeNamesAreRos2s) {
   EXPECT_STREQ(geometry_msgs::msg::TwistPubSubType().getName(), "geometry_msgs::msg::dds_::Twist_");
   EXPECT_STREQ(nav_msgs::msg::OdometryPubSubType().getName(), "nav_msgs::msg::dds_::Odometry_");
+  EXPECT_STREQ(std_msgs::msg::BoolPubSubType().getName(), "std_msgs::msg::dds_::Bool_");
 }
 
 TEST(Ros2Cdr, TwistBytes) {
@@ -124,6 +127,20 @@ TEST(Ros2Cdr, OdometryBytes) {
   EXPECT_EQ(back.header().stamp().nanosec(), 123456789u);
   EXPECT_EQ(back.pose().pose().orientation().w(), 0.9238795325112867);
   EXPECT_EQ(back.twist().covariance()[35], -17.5);
+}
+
+TEST(Ros2Cdr, BoolBytes) {
+  // std_msgs/Bool (the bridge's e-stop): one octet, 1 for true and 0 for false, right after the header.
+  for (const bool value : {true, false}) {
+    std_msgs::msg::Bool b;
+    b.data(value);
+    CdrBytes expected;
+    expected.put<std::uint8_t>(value ? 1 : 0);
+    ASSERT_EQ(expected.bytes().size(), 4u + 1u);
+    EXPECT_EQ(serialize<std_msgs::msg::BoolPubSubType>(b), expected.bytes()) << value;
+    EXPECT_EQ((deserialize<std_msgs::msg::BoolPubSubType, std_msgs::msg::Bool>(expected.bytes()).data()), value);
+  }
+  EXPECT_FALSE(std_msgs::msg::Bool().data());  // default-constructed: no stop
 }
 
 }  // namespace

@@ -10,6 +10,7 @@
 #include "hjarl/msg/ValueFunctionCatalogPubSubTypes.h"
 #include "hjarl/msg/ValueQueryPubSubTypes.h"
 #include "nav_msgs/msg/OdometryPubSubTypes.h"
+#include "std_msgs/msg/BoolPubSubTypes.h"
 #include "hjarl/dds/participant.hpp"
 
 #define HJARL_DDS_TOPIC_TYPE(T)      \
@@ -20,6 +21,7 @@
 
 HJARL_DDS_TOPIC_TYPE(geometry_msgs::msg::Twist)
 HJARL_DDS_TOPIC_TYPE(nav_msgs::msg::Odometry)
+HJARL_DDS_TOPIC_TYPE(std_msgs::msg::Bool)
 HJARL_DDS_TOPIC_TYPE(hjarl::msg::Heartbeat)
 HJARL_DDS_TOPIC_TYPE(hjarl::msg::ValueFunctionCatalog)
 HJARL_DDS_TOPIC_TYPE(hjarl::msg::ValueQueryRequest)

@@ -4,9 +4,9 @@
 //
 // Topics (ROS 2 default QoS: reliable, volatile, keep-last 10): rt/<defender_ns>/odom and rt/<attacker_ns>/odom
 // in, rt/<defender_ns>/cmd_vel out, rt/<attacker_ns>/cmd_vel out unless the attacker is manual. The e-stop
-// topic (default rt/hjarl/estop) carries geometry_msgs/Twist, its content ignored: ANY sample stops both
-// robots and latches until the bridge is restarted (from ROS 2: `ros2 topic pub --once /hjarl/estop
-// geometry_msgs/msg/Twist "{}"`). There is no Bool type in the project's IDL yet.
+// topic (default rt/hjarl/estop, ROS 2 default QoS) carries std_msgs/Bool (std_msgs::msg::dds_::Bool_): a sample
+// with data true stops both robots and latches until the bridge is restarted; false is ignored (from ROS 2:
+// `ros2 topic pub --once /hjarl/estop std_msgs/msg/Bool "{data: true}"`).
 //
 // run() ticks at `rate` Hz (20) through GameRunner, each tick right after both robots' odometry arrived; every game goes to `log_path` as one JSON line and its
 // summary to stdout. Exit paths all send zero to every commanded robot and wait (up to 1 s) for the zero to
