@@ -13,11 +13,14 @@ target_link_libraries(hjarl-bridge PRIVATE hjarl_bridge CLI11::CLI11)
 add_executable(hjarl-tb3-sim app/hjarl_tb3_sim.cpp)
 target_link_libraries(hjarl-tb3-sim PRIVATE hjarl_bridge CLI11::CLI11)
 
-# test_bridge (tests/CMakeLists.txt) runs both executables: build them with it. The suite is defined after this
-# folder, so the dependency is added once the whole project has been read.
+# test_bridge (tests/CMakeLists.txt) runs both executables, and test_eval too (`hjarl experiment reach-avoid-dubins
+# --robots sim`): build them with those suites. The suites are defined after this folder, so the dependency is
+# added once the whole project has been read.
 function(hjarl_bridge_test_dependencies)
-  if(TARGET test_bridge)
-    add_dependencies(test_bridge hjarl-bridge hjarl-tb3-sim)
-  endif()
+  foreach(suite test_bridge test_eval)
+    if(TARGET ${suite})
+      add_dependencies(${suite} hjarl-bridge hjarl-tb3-sim)
+    endif()
+  endforeach()
 endfunction()
 cmake_language(DEFER DIRECTORY ${PROJECT_SOURCE_DIR} CALL hjarl_bridge_test_dependencies)
