@@ -55,6 +55,8 @@ ReachAvoidSigConfig read_reach_avoid_sig_config(const config::Node& node) {
   c.capture_reward = node.get<double>("capture_reward", c.capture_reward);
   c.arrival_penalty = node.get<double>("arrival_penalty", c.arrival_penalty);
   c.distance_reward_weight = node.get_in_range("distance_reward_weight", 0.0, 1e6, c.distance_reward_weight);
+  c.distance_potential = node.get_enum("distance_reward", {"penalty", "potential"}, "penalty") == "potential";
+  c.shaping_gamma = node.get_in_range("shaping_gamma", 0.0, 1.0, c.shaping_gamma);
   if (const auto b = node.optional_child("boundary_starts")) {
     auto& s = c.boundary_starts;
     s.fraction = b->get_in_range("fraction", 0.0, 1.0, s.fraction);
@@ -74,9 +76,11 @@ ReachAvoidSig::ReachAvoidSig(const ReachAvoidSigConfig& config) : config_(config
     throw std::invalid_argument(std::string(kName) + ": speeds, capture_radius, dt, max_steps and half-widths must be "
                                 "positive, spawn_half_width <= map_half_width, and at least one destination given");
   const auto& b = config.boundary_starts;
-  if (!(config.distance_reward_weight >= 0) || !(b.fraction >= 0 && b.fraction <= 1) || !(b.band > 0) || b.max_draws < 1)
-    throw std::invalid_argument(std::string(kName) + ": distance_reward_weight must be >= 0, boundary_starts.fraction "
-                                "in [0, 1], boundary_starts.band > 0 and boundary_starts.max_draws >= 1");
+  if (!(config.distance_reward_weight >= 0) || !(config.shaping_gamma >= 0 && config.shaping_gamma <= 1) ||
+      !(b.fraction >= 0 && b.fraction <= 1) || !(b.band > 0) || b.max_draws < 1)
+    throw std::invalid_argument(std::string(kName) + ": distance_reward_weight must be >= 0, shaping_gamma in [0, 1], "
+                                "boundary_starts.fraction in [0, 1], boundary_starts.band > 0 and "
+                                "boundary_starts.max_draws >= 1");
   const double m = config.map_half_width;
   spec_.name = kName;
   spec_.observation = box({"xA", "yA", "xD", "yD"}, -m, m);
@@ -185,6 +189,7 @@ StepResult ReachAvoidSig::step(std::span<const float> action, std::span<float> o
   double vx = command_[0], vy = command_[1];
   detail::clip_to_disk(vx, vy, config_.attacker_speed);
   attacker_velocity_ = {vx, vy};
+  const double distance_before = std::hypot(state_[0] - state_[2], state_[1] - state_[3]);
   const double m = config_.map_half_width, dt = config_.dt;
   state_[0] = std::clamp(state_[0] + vx * dt, -m, m);
   state_[1] = std::clamp(state_[1] + vy * dt, -m, m);
@@ -194,8 +199,12 @@ StepResult ReachAvoidSig::step(std::span<const float> action, std::span<float> o
 
   StepResult r;
   const double distance = std::hypot(state_[0] - state_[2], state_[1] - state_[3]);
-  r.reward = -config_.distance_reward_weight * distance;
-  if (in_destination(config_.destinations, state_[0], state_[1])) {
+  const double w = config_.distance_reward_weight;
+  r.reward = config_.distance_potential ? w * (distance_before - config_.shaping_gamma * distance) : -w * distance;
+  const bool arrived = in_destination(config_.destinations, state_[0], state_[1]);
+  if (config_.distance_potential && (arrived || distance <= config_.capture_radius))
+    r.reward += w * config_.shaping_gamma * distance;  // Phi(terminal) = 0: the episode's shaping sums to w d_0
+  if (arrived) {
     r.reward -= config_.arrival_penalty;
     r.terminated = true;
     r.info.outcome = Outcome::attacker_arrived;

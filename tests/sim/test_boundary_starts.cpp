@@ -213,3 +213,45 @@ TEST(SigReward, DistanceTermIsScaledByItsWeight) {
 
 }  // namespace
 }  // namespace hjarl::sim
+
+namespace hjarl::sim {
+namespace {
+
+TEST(SigReward, PotentialShapingTelescopesToTheFirstDistance) {
+  // Phi = -w d with Phi(terminal) = 0: the discounted sum of the shaping terms of an episode is w d_0 whatever
+  // the path (Ng et al. 1999), here a defender closing in on a standing attacker along a bent path until capture.
+  ReachAvoidSigConfig c;
+  c.distance_potential = true;
+  c.distance_reward_weight = 40.0;
+  c.shaping_gamma = 0.97;
+  ReachAvoidSig env(c);
+  NoDisturbance none;
+  env.set_disturbance(&none);
+  RandomStream rng(5);
+  std::vector<float> obs(4);
+  env.reset(rng, obs);
+  const std::vector<double> s{-0.6, -0.7, 0.1, 0.2};
+  env.set_state(s, obs);
+  const double d0 = std::hypot(0.7, 0.9);
+  double sum = 0.0, discount = 1.0;
+  for (int t = 0;; ++t) {
+    const auto x = env.state();
+    const double dx = x[0] - x[2], dy = x[1] - x[3], n = std::hypot(dx, dy);
+    const float a[2] = {static_cast<float>(dx / n + (t % 3 == 0 ? 0.4 : -0.2)), static_cast<float>(dy / n)};
+    const auto r = env.step(a, obs);
+    sum += discount * (r.reward - (r.info.outcome == Outcome::captured ? c.capture_reward : 0.0));
+    discount *= c.shaping_gamma;
+    if (r.terminated || r.truncated) {
+      ASSERT_EQ(r.info.outcome, Outcome::captured);
+      break;
+    }
+  }
+  EXPECT_NEAR(sum, c.distance_reward_weight * d0, 1e-9);
+  const auto t = read_task_config(config::load_string(
+      "task: {name: reach_avoid_sig, env: {distance_reward: potential, shaping_gamma: 0.95}}", "test").root().child("task"));
+  EXPECT_TRUE(std::get<ReachAvoidSigConfig>(t.env).distance_potential);
+  EXPECT_EQ(std::get<ReachAvoidSigConfig>(t.env).shaping_gamma, 0.95);
+}
+
+}  // namespace
+}  // namespace hjarl::sim

@@ -137,6 +137,12 @@ TrainConfig read_train_config(const config::Document& doc_in) {
     p.target_kl_factor = ppo->get_in_range("target_kl_factor", 1e-9, 1e9, p.target_kl_factor);
     p.adam_eps = ppo->get_in_range("adam_eps", 0.0, 1.0, p.adam_eps);
   }
+  // Potential-based shaping keeps the optimal policies only with the learner's own discount.
+  if (const auto* sig = std::get_if<sim::ReachAvoidSigConfig>(&c.task.env);
+      sig && sig->distance_potential && sig->shaping_gamma != l.ppo.gamma) {
+    root.child("task").child("env").fail("distance_reward: potential needs shaping_gamma = ppo.gamma (" +
+                                         std::to_string(l.ppo.gamma) + "), got " + std::to_string(sig->shaping_gamma));
+  }
 
   // RARL/RAP: the adversaries (defaults: the protagonist's architecture and PPO settings; RAP 2 of them).
   const bool learned = l.algorithm == "rarl" || l.algorithm == "rap";

@@ -7,8 +7,13 @@
 //          a clipped per axis (box, the authors' version, which lets the defender run vD sqrt(2) on diagonals)
 //   disturbance: attacker velocity, |vA_vec| <= vA (clipped onto the disk)
 //   dynamics: p += v dt with v constant over the step, which is exact (no integrator needed)
-//   reward: -distance_reward_weight |pA - pD| after the move (weight 1: the authors' reward); +capture_reward on
-//           capture; -arrival_penalty on arrival
+//   reward: distance term + capture_reward on capture - arrival_penalty on arrival, with distance term (w =
+//           distance_reward_weight, d = |pA - pD| before the step, d' after it)
+//             distance_reward: penalty    -w d'  (w = 1: the authors' reward)
+//             distance_reward: potential  w (d - gamma d'), d' := 0 on termination: potential-based shaping with
+//                                         Phi = -w d (Ng, Harada and Russell 1999), which leaves the optimal policies
+//                                         of the discounted capture/arrival game unchanged when gamma =
+//                                         shaping_gamma is the learner's discount
 //   terminal: arrival (attacker in a destination) is checked before capture (|pA - pD| <= capture radius)
 //   truncated after max_steps (2000 at 200 Hz: 10 s)
 //   initial state: attacker uniform on [-0.99, 0.99]^2 outside the destinations, defender uniform on the same
@@ -52,7 +57,9 @@ struct ReachAvoidSigConfig {
   double spawn_half_width = 0.99;
   double capture_reward = 200.0;
   double arrival_penalty = 200.0;
-  double distance_reward_weight = 1.0;  // per-step reward -weight |pA - pD| (the authors': 1)
+  double distance_reward_weight = 1.0;  // w of the distance term (the authors': penalty with w = 1)
+  bool distance_potential = false;      // config "distance_reward: penalty | potential"
+  double shaping_gamma = 0.99;          // potential only: must be the learner's gamma
   BoundaryStartsConfig boundary_starts;
 };
 
