@@ -342,6 +342,10 @@ struct DubinsOptions {
   int domain = 77;
   int workers = 0;
   std::string references = "hj_defender,pursuit";
+  std::string train_dir;         // the methods' runs; default <out>/train (another experiment's: shared, reused)
+  std::string sim_flags;         // hjarl-tb3-sim flags (noise, latency) for --robots sim
+  int boundary_games = 7;        // --starts near-boundary: how many
+  double boundary_margin = 0.05;  // ... with 0 < V_1v1 <= margin
 };
 
 std::string file_sha256(const fs::path& p) {
@@ -404,14 +408,18 @@ int run_reach_avoid_dubins(const DubinsOptions& o, const std::string& command, c
   e["steps"] = o.steps;
   e["seed"] = o.seed;
   e["robots"] = o.robots;
-  e["starts_file"] = o.starts;
   e["value_functions"] = o.value_functions;
   e["configs"] = o.configs;
   e["random_starts"] = o.random_starts;
-  const auto starts = eval::read_protocol_starts(o.starts);
-  e["starts"] = json::array();
-  for (const auto& s : starts) e["starts"].push_back(s.state);
-  const std::string starts_sha = file_sha256(o.starts);
+  // "near-boundary": the starts are drawn after the 1v1 value is known (below); a file is read now, so that a bad
+  // one fails before any training.
+  const bool near_boundary = o.starts == "near-boundary";
+  if (near_boundary && o.check_points <= 0)
+    throw std::invalid_argument("--starts near-boundary draws its starts on the 1v1 value: it needs --check-points > 0");
+  std::string starts_file = o.starts;
+  std::vector<eval::ProtocolStart> starts;
+  if (!near_boundary) starts = eval::read_protocol_starts(starts_file);
+  e["sim_flags"] = o.sim_flags;
   const auto resolver = worker::file_value_function_resolver(o.value_functions, o.solve_config);
 
   // Train (or reuse) every method.
@@ -423,7 +431,7 @@ int run_reach_avoid_dubins(const DubinsOptions& o, const std::string& command, c
     json m = {{"name", name}, {"label", method_label(name)}, {"reference", false}, {"available", false}};
     const fs::path config_path = fs::path(o.configs) / ("dubins_" + name + ".yaml");
     m["config"] = config_path.string();
-    const fs::path run_dir = out / "train" / name;
+    const fs::path run_dir = (o.train_dir.empty() ? out / "train" : fs::path(o.train_dir)) / name;
     m["run_dir"] = run_dir.string();
     if (!fs::exists(config_path)) {
       m["reason"] = "no config " + config_path.string();
@@ -522,6 +530,38 @@ int run_reach_avoid_dubins(const DubinsOptions& o, const std::string& command, c
         },
         [](const std::string& notice) { std::fprintf(stderr, "reach-avoid-dubins: %s\n", notice.c_str()); });
     vf_1v1 = std::make_shared<hj::LocalValueFunction>(hj::load_value_function(outcome.file));
+    if (near_boundary) {
+      // Starts from the training's distribution (the run seed's stream 1) that the 1v1 value puts just outside the
+      // attacker's reach-avoid set (0 < V <= margin): games the defender can win, but only by playing well.
+      sim::ReachAvoidDubins env(game);
+      sim::RandomStream stream = sim::RandomStream::for_stream(o.seed, 1);
+      std::array<float, 6> obs{};
+      std::string csv = "# game,xA,yA,thA,xD,yD,thD: drawn by hjarl experiment reach-avoid-dubins --starts near-boundary "
+                        "(0 < V_1v1 <= " + csv_number(o.boundary_margin) + ", seed " + std::to_string(o.seed) + ")\n";
+      for (int tries = 0; static_cast<int>(starts.size()) < o.boundary_games && tries < 1000000; tries += 256) {
+        std::vector<eval::ProtocolStart> batch(256);
+        for (auto& b : batch) {
+          env.reset(stream, obs);
+          std::copy(env.state().begin(), env.state().end(), b.state.begin());
+        }
+        const auto v = eval::values_at(*vf_1v1, batch);
+        for (std::size_t k = 0; k < batch.size() && static_cast<int>(starts.size()) < o.boundary_games; ++k) {
+          if (!(v[k] > 0 && v[k] <= o.boundary_margin)) continue;
+          batch[k].game = static_cast<int>(starts.size()) + 1;
+          starts.push_back(batch[k]);
+          csv += std::to_string(batch[k].game);
+          for (double x : batch[k].state) csv += "," + csv_number(x);
+          csv += "\n";
+        }
+      }
+      if (static_cast<int>(starts.size()) < o.boundary_games)
+        throw std::runtime_error("--starts near-boundary: found only " + std::to_string(starts.size()) +
+                                 " starts with 0 < V_1v1 <= " + csv_number(o.boundary_margin));
+      starts_file = (out / "starts_near_boundary.csv").string();
+      write_text(starts_file, csv);
+      std::fprintf(stderr, "reach-avoid-dubins: %zu starts near the reach-avoid boundary in %s\n", starts.size(),
+                   starts_file.c_str());
+    }
     const auto values = eval::values_at(*vf_1v1, starts);
     json check = {{"value_function", (out / "value_functions" / spec.name).lexically_relative(out).string()},
                   {"points", o.check_points}, {"horizon", game.max_steps * game.dt},
@@ -555,6 +595,11 @@ int run_reach_avoid_dubins(const DubinsOptions& o, const std::string& command, c
       std::fprintf(stderr, "reach-avoid-dubins: start %d: V_1v1 = %+.3f (%s)\n", starts[k].game, values[k],
                    values[k] > 0 ? "outside the reach-avoid set" : "INSIDE the reach-avoid set: the attacker wins");
   }
+
+  e["starts_file"] = starts_file;
+  e["starts"] = json::array();
+  for (const auto& st : starts) e["starts"].push_back(st.state);
+  const std::string starts_sha = file_sha256(starts_file);
 
   // Rows: references first, then the methods.
   std::vector<json> rows;
@@ -632,7 +677,7 @@ int run_reach_avoid_dubins(const DubinsOptions& o, const std::string& command, c
     }
     const fs::path robot_dir = out / "robots" / name;
     const json stamp = {{"defender", defender_sha}, {"starts_sha256", starts_sha}, {"value_function_sha256", vf_1v0_sha},
-                        {"game", e["game"]}};
+                        {"game", e["game"]}, {"sim_flags", o.sim_flags}};
     const json old = read_json_file(robot_dir / "stamp.json");
     std::vector<eval::PlayedGame> robot_games;
     bool reused = false;
@@ -648,7 +693,8 @@ int run_reach_avoid_dubins(const DubinsOptions& o, const std::string& command, c
       fs::remove(robot_dir / "stamp.json");
       fs::create_directories(robot_dir);
       const auto& d0 = game.destinations.at(0);
-      std::string cmd = "HJARL_SEVEN_GAMES_POSITIONS=" + shell_quote(o.starts) +
+      std::string cmd = "HJARL_SEVEN_GAMES_POSITIONS=" + shell_quote(starts_file) +
+                        " HJARL_SEVEN_GAMES_SIM_FLAGS=" + shell_quote(o.sim_flags) +
                         " HJARL_SEVEN_GAMES_DOMAIN=" + std::to_string(o.domain) + " bash " + shell_quote(o.bridge_script) +
                         " " + shell_quote(bin_dir.string()) + " " + shell_quote(robot_dir.string()) +
                         " --defender " + shell_quote(bridge_defender) + " --attacker hj --value-function " +
@@ -707,7 +753,7 @@ int run_reach_avoid_dubins(const DubinsOptions& o, const std::string& command, c
     }
   }
   std::vector<std::string> row_labels{"in-process"};
-  if (cells.size() > 1) row_labels.push_back("simulated robots");
+  if (cells.size() > 1) row_labels.push_back("robots (sim)");
   eval::GridLayout layout;
   layout.tile_width = 380;
   layout.tile_height = 410;
@@ -763,7 +809,19 @@ class Commands final : public ExperimentCommands {
     dubins_->add_option("--value-functions", d_.value_functions, "folder of dubins_1v0 (solved when missing)")
         ->capture_default_str();
     dubins_->add_option("--solve-config", d_.solve_config, "solver config that makes dubins_1v0")->capture_default_str();
-    dubins_->add_option("--starts", d_.starts, "protocol start states (game,xA,yA,thA,xD,yD,thD)")->capture_default_str();
+    dubins_->add_option("--starts", d_.starts, "protocol start states (game,xA,yA,thA,xD,yD,thD), or near-boundary: "
+                                               "random starts just outside the 1v1 reach-avoid set (a probe of the "
+                                               "coarse value's boundary: 16^6 puts one node in the destination)")
+        ->capture_default_str();
+    dubins_->add_option("--boundary-games", d_.boundary_games, "--starts near-boundary: number of starts")
+        ->capture_default_str()
+        ->check(CLI::Range(1, 1000));
+    dubins_->add_option("--boundary-margin", d_.boundary_margin, "--starts near-boundary: 0 < V_1v1 <= this")
+        ->capture_default_str();
+    dubins_->add_option("--train-dir", d_.train_dir, "folder of the methods' training runs (default: <out>/train; "
+                                                     "another experiment's to share its runs)");
+    dubins_->add_option("--sim-flags", d_.sim_flags, "hjarl-tb3-sim flags for --robots sim, e.g. \"--noise-xy 0.005 "
+                                                     "--noise-yaw 0.01 --latency 0.05\"");
     dubins_->add_option("--robots", d_.robots, "inprocess (the simulator in this process) | sim (hjarl-bridge and "
                                                "hjarl-tb3-sim processes over DDS, real time)")
         ->capture_default_str()
@@ -797,6 +855,8 @@ class Commands final : public ExperimentCommands {
                               d_.out;
         if (d_.starts != DubinsOptions{}.starts) command += " --starts " + d_.starts;
         if (d_.check_points != DubinsOptions{}.check_points) command += " --check-points " + std::to_string(d_.check_points);
+        if (!d_.sim_flags.empty()) command += " --sim-flags \"" + d_.sim_flags + "\"";
+        if (!d_.train_dir.empty()) command += " --train-dir " + d_.train_dir;
         return run_reach_avoid_dubins(d_, command, stop);
       }
     } catch (const std::exception& ex) {

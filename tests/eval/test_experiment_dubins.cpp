@@ -133,7 +133,7 @@ TEST(DubinsProtocol, HandMadePlayersGiveTheCountWorkedOutByHand) {
 
   // The trajectory figure: the requested plot size plus the margins.
   const cv::Mat img = draw_dubins_games("hand-made", game, games, 400);
-  EXPECT_EQ(img.cols, 70 + 400 + 20);
+  EXPECT_EQ(img.cols, 100 + 400 + 20);
   EXPECT_EQ(img.rows, 60 + 400 + 70);
 }
 

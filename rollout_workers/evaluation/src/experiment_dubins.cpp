@@ -211,7 +211,7 @@ int count_captures(const std::vector<PlayedGame>& games) {
 
 cv::Mat draw_dubins_games(const std::string& title, const sim::ReachAvoidDubinsConfig& game,
                           const std::vector<PlayedGame>& games, int plot_size) {
-  const int left = 70, top = 60, right = 20, bottom = 70;
+  const int left = 100, top = 60, right = 20, bottom = 70;  // left: the y label, then the tick labels
   cv::Mat img(top + plot_size + bottom, left + plot_size + right, CV_8UC3, cv::Scalar(255, 255, 255));
   const double h = game.arena_half_width;
   const auto px = [&](double x, double y) {
@@ -260,10 +260,7 @@ cv::Mat draw_dubins_games(const std::string& title, const sim::ReachAvoidDubinsC
   return img;
 }
 
-void write_png(const cv::Mat& image, const fs::path& png) {
-  if (png.has_parent_path()) fs::create_directories(png.parent_path());
-  if (!cv::imwrite(png.string(), image)) throw std::runtime_error("cannot write " + png.string());
-}
+void write_png(const cv::Mat& image, const fs::path& png) { figure::write_png(image, png); }
 
 namespace {
 
@@ -297,7 +294,10 @@ std::string render_dubins_report(const json& e) {
      << "`): in-process in the simulator (the training's environment)";
   if (sim)
     md << " and through `hjarl-bridge` against two `hjarl-tb3-sim` robots over DDS (ROS 2 topics, real time; the "
-          "bridge's referee, command clamping and 0.01 quantisation)";
+          "bridge's referee, command clamping and 0.01 quantisation";
+  if (sim && !e.value("sim_flags", std::string()).empty())
+    md << "; simulator flags `" << e.value("sim_flags", std::string()) << "`";
+  if (sim) md << ")";
   md << ". Produced by `" << e.value("command", std::string("hjarl experiment reach-avoid-dubins")) << "`.\n\n";
 
   md << "## Captures against the HJ attacker\n\n";
