@@ -8,10 +8,12 @@
 #   e.g. ... build/bin /tmp/seven --attacker hj --value-function results/value_functions/dubins_1v0
 #        ... build/bin /tmp/seven --defender results/runs/hjarl/policy --attacker hj --value-function ...
 # Runs on an isolated domain (HJARL_SEVEN_GAMES_DOMAIN, default 77) so no real robot can hear it.
-# HJARL_SEVEN_GAMES_SIM_FLAGS adds simulator flags, e.g. "--noise-xy 0.005 --noise-yaw 0.01 --latency 0.05".
+# HJARL_SEVEN_GAMES_SIM_FLAGS adds simulator flags, e.g. "--noise-xy 0.005 --noise-yaw 0.01 --latency 0.05";
+# HJARL_SEVEN_GAMES_POSITIONS replaces the start file. `hjarl experiment reach-avoid-dubins --robots sim` runs this
+# script once per defender (its --domain, --starts and --sim-flags set the three variables).
 set -euo pipefail
 if [[ $# -lt 2 ]]; then
-  sed -n 2,12p "$0" >&2
+  sed -n 2,14p "$0" >&2
   exit 2
 fi
 bin=$1
