@@ -13,7 +13,7 @@
 # script once per defender (its --domain, --starts and --sim-flags set the three variables).
 set -euo pipefail
 if [[ $# -lt 2 ]]; then
-  sed -n 2,14p "$0" >&2
+  sed -n 2,13p "$0" >&2
   exit 2
 fi
 bin=$1
