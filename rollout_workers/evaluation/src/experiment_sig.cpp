@@ -11,6 +11,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "figure_common.hpp"
+#include "report_format.hpp"
 #include "hjarl/eval/capture_map.hpp"
 #include "hjarl/sim/game_attackers.hpp"
 
@@ -20,11 +21,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string number(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%g", std::fabs(v) < 1e-12 ? 0.0 : v);
-  return buf;
-}
+using report::number;
 
 void write_json_file(const nlohmann::json& j, const fs::path& path) {
   if (path.has_parent_path()) fs::create_directories(path.parent_path());
@@ -38,12 +35,7 @@ std::string relative_to_base(const fs::path& p, const fs::path& base) {
 }
 
 // "0.942" or "n/a" for a missing / non-number entry.
-std::string fmt3(const nlohmann::json& j, const char* key) {
-  if (!j.contains(key) || !j[key].is_number()) return "n/a";
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.3f", j[key].get<double>());
-  return buf;
-}
+std::string fmt3(const nlohmann::json& j, const char* key) { return report::fixed(j, key, 3); }
 
 }  // namespace
 

@@ -1,0 +1,131 @@
+// hjarl experiment quadrotor's non-training parts on hand-made inputs: learning curves from a hand-written
+// stats.jsonl, the plot's pixels where the numbers put them, the acceptance rule on hand-made tables, the report.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+
+#include "hjarl/eval/experiment_quadrotor.hpp"
+
+namespace hjarl::eval {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+fs::path write_file(const std::string& name, const std::string& text) {
+  const fs::path p = fs::temp_directory_path() / ("hjarl_test_quadrotor_" + std::to_string(::getpid()) + "_" + name);
+  std::ofstream(p) << text;
+  return p;
+}
+
+TEST(QuadrotorExperiment, LearningCurveSkipsUpdatesWithoutEpisodes) {
+  const auto p = write_file("stats.jsonl",
+                            "{\"total_steps\": 1000, \"episodes\": 0}\n"
+                            "{\"total_steps\": 2000, \"episodes\": 3, \"episode_length_mean\": 120.5, "
+                            "\"episode_return_mean\": -40}\n"
+                            "\n"
+                            "{\"total_steps\": 3000, \"episodes\": 1, \"episode_length_mean\": 1000, "
+                            "\"episode_return_mean\": -2.5}\n");
+  const auto c = read_learning_curve(p, "HJARL");
+  EXPECT_EQ(c.label, "HJARL");
+  EXPECT_EQ(c.steps, (std::vector<double>{2000, 3000}));
+  EXPECT_EQ(c.episode_length, (std::vector<double>{120.5, 1000}));
+  EXPECT_EQ(c.episode_return, (std::vector<double>{-40, -2.5}));
+  fs::remove(p);
+}
+
+TEST(QuadrotorExperiment, LearningCurveNamesTheBadLine) {
+  const auto bad = write_file("bad.jsonl", "{\"total_steps\": 1, \"episodes\": 0}\n{not json\n");
+  try {
+    read_learning_curve(bad, "x");
+    FAIL() << "expected an error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(bad.string() + ":2"), std::string::npos) << e.what();
+  }
+  const auto missing = write_file("missing.jsonl", "{\"total_steps\": 1, \"episodes\": 2}\n");
+  EXPECT_THROW(read_learning_curve(missing, "x"), std::runtime_error);
+  EXPECT_THROW(read_learning_curve("/nonexistent/stats.jsonl", "x"), std::runtime_error);
+  fs::remove(bad);
+  fs::remove(missing);
+}
+
+// A curve that is flat at its panel's top draws its colour along one row of the panel and nowhere below it.
+TEST(QuadrotorExperiment, PlotDrawsEachCurveInItsColour) {
+  LearningCurve high{"high", {0, 5e6, 1e7}, {1000, 1000, 1000}, {0, 0, 0}};
+  LearningCurve low{"low", {0, 5e6, 1e7}, {100, 100, 100}, {-50, -50, -50}};
+  const cv::Mat img = plot_learning_curves({high, low}, "test");
+  ASSERT_FALSE(img.empty());
+  auto count_colour = [&](const cv::Scalar& c, int row_lo, int row_hi) {
+    int n = 0;
+    for (int y = row_lo; y < row_hi; ++y)
+      for (int x = 0; x < img.cols; ++x) {
+        const auto p = img.at<cv::Vec3b>(y, x);
+        // Anti-aliased lines: the colour within a small tolerance.
+        if (std::abs(p[0] - c[0]) <= 30 && std::abs(p[1] - c[1]) <= 30 && std::abs(p[2] - c[2]) <= 30) ++n;
+      }
+    return n;
+  };
+  const cv::Scalar a = learning_curve_colour(0), b = learning_curve_colour(1);
+  ASSERT_NE(a, b);
+  // Both panels span the rows from 90 to 470; the length range is [55, 1045] after padding, so the high curve
+  // (1000) sits near the top (row ~107) and the low one (100) near the bottom (row ~453).
+  EXPECT_GT(count_colour(a, 95, 120), 400) << "the high curve along the top of both panels";
+  EXPECT_EQ(count_colour(a, 200, 470), 0);
+  EXPECT_GT(count_colour(b, 440, 470), 400) << "the low curve along the bottom of both panels";
+  EXPECT_EQ(count_colour(b, 95, 300), 0);
+}
+
+json method(const std::string& name, double hj, double random, double constant) {
+  return {{"name", name},
+          {"label", name},
+          {"available", true},
+          {"results",
+           {{"hj_random_level", {{"length_mean", hj}, {"length_std", 1.0}}},
+            {"random", {{"length_mean", random}, {"length_std", 2.0}}},
+            {"constant", {{"length_mean", constant}, {"length_std", 3.0}}}}}};
+}
+
+TEST(QuadrotorExperiment, AcceptanceNeedsEveryColumn) {
+  json e = {{"methods", json::array({method("hjarl", 950, 1000, 901), method("rarl", 300, 900, 901),
+                                     method("rap", 400, 999, 200), method("ppo", 999, 999, 999)})}};
+  auto a = quadrotor_acceptance(e);
+  EXPECT_TRUE(a["length_ok"]);
+  EXPECT_TRUE(a["versus_ok"]) << "a tie (901 = 901) counts as >=; PPO is not compared";
+  EXPECT_TRUE(a["passed"]);
+
+  e["methods"][0]["results"]["constant"]["length_mean"] = 899.0;
+  a = quadrotor_acceptance(e);
+  EXPECT_FALSE(a["length_ok"]);
+  EXPECT_FALSE(a["versus_ok"]) << "RARL's 901 > 899";
+  EXPECT_EQ(a["versus"]["rarl"], json::array({true, true, false}));
+  EXPECT_FALSE(a["passed"]);
+
+  e["methods"][0]["results"].erase("random");
+  a = quadrotor_acceptance(e);
+  EXPECT_TRUE(a["hjarl"][1].is_null());
+  EXPECT_FALSE(a["passed"]) << "a missing column fails";
+
+  e["methods"][0]["available"] = false;
+  a = quadrotor_acceptance(e);
+  EXPECT_FALSE(a["hjarl_available"]);
+  EXPECT_FALSE(a["passed"]);
+}
+
+TEST(QuadrotorExperiment, ReportHasBothTablesAndTheVerdict) {
+  json e = {{"steps", 1000},
+            {"methods", json::array({method("hjarl", 950.4, 1000, 920), method("rarl", 300, 900, 901),
+                                     {{"name", "rap"}, {"label", "RAP"}, {"available", false}, {"reason", "no config"}}})},
+            {"figures", {{"learning_curves", "learning_curves.png"}}}};
+  const std::string md = render_quadrotor_report(e);
+  EXPECT_NE(md.find("| hjarl | 950 +- 1 | 1000 +- 2 | 920 +- 3 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| paper, HJARL | 702 +- 454 | 901 +- 295 | 677 +- 457 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("RAP: not available (no config)"), std::string::npos);
+  EXPECT_NE(md.find("![learning curves](learning_curves.png)"), std::string::npos);
+  EXPECT_NE(md.find("Overall: **passed**"), std::string::npos) << md;
+}
+
+}  // namespace
+}  // namespace hjarl::eval
