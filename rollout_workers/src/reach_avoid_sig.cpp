@@ -46,7 +46,9 @@ ReachAvoidSigConfig read_reach_avoid_sig_config(const config::Node& node) {
   c.defender_speed = node.get_positive("defender_speed", c.defender_speed);
   c.capture_radius = node.get_positive("capture_radius", c.capture_radius);
   c.destinations = read_destinations(node, "destinations", c.destinations);
-  c.defender_box = node.get_enum("defender_action", {"disk", "box"}, "disk") == "box";
+  const std::string action_set = node.get_enum("defender_action", {"disk", "box", "circle"}, "disk");
+  c.defender_box = action_set == "box";
+  c.defender_circle = action_set == "circle";
   c.dt = node.get_positive("dt", c.dt);
   c.max_steps = node.get_in_range("max_steps", 1, 100000000, c.max_steps);
   c.map_half_width = node.get_positive("map_half_width", c.map_half_width);
@@ -61,6 +63,7 @@ ReachAvoidSigConfig read_reach_avoid_sig_config(const config::Node& node) {
     auto& s = c.boundary_starts;
     s.fraction = b->get_in_range("fraction", 0.0, 1.0, s.fraction);
     s.band = b->get_positive("band", s.band);
+    s.defender_side = b->get_enum("side", {"both", "defender"}, "both") == "defender";
     s.value_function = b->get<std::string>("value_function", s.value_function);
     if (s.value_function.empty()) b->at("value_function").fail("must not be empty");
     s.max_draws = b->get_in_range("max_draws", 1, 100000000, s.max_draws);
@@ -70,6 +73,8 @@ ReachAvoidSigConfig read_reach_avoid_sig_config(const config::Node& node) {
 }
 
 ReachAvoidSig::ReachAvoidSig(const ReachAvoidSigConfig& config) : config_(config) {
+  if (config.defender_box && config.defender_circle)
+    throw std::invalid_argument(std::string(kName) + ": defender_box and defender_circle exclude each other");
   if (!(config.attacker_speed > 0 && config.defender_speed > 0 && config.capture_radius > 0 && config.dt > 0 &&
         config.max_steps > 0 && config.map_half_width > 0 && config.spawn_half_width > 0 &&
         config.spawn_half_width <= config.map_half_width && !config.destinations.empty()))
@@ -129,7 +134,8 @@ void ReachAvoidSig::draw_boundary_start(RandomStream& rng) {
     drawn += n;
     start_vf_->query(candidates_, {}, start_values_);
     for (int k = 0; k < n; ++k) {
-      if (std::fabs(start_values_.values[static_cast<std::size_t>(k)]) < b.band) {
+      const double v = start_values_.values[static_cast<std::size_t>(k)];
+      if (v < b.band && (b.defender_side ? v >= 0.0 : v > -b.band)) {
         std::copy_n(candidates_.begin() + 4 * k, 4, state_.begin());
         return;
       }
@@ -177,6 +183,12 @@ StepResult ReachAvoidSig::step(std::span<const float> action, std::span<float> o
   if (config_.defender_box) {
     ax = detail::clip(ax, -1.0, 1.0);
     ay = detail::clip(ay, -1.0, 1.0);
+  } else if (config_.defender_circle) {
+    const double n = std::hypot(ax, ay);
+    if (n > 0) {
+      ax /= n;
+      ay /= n;
+    }
   } else {
     detail::clip_to_disk(ax, ay, 1.0);
   }

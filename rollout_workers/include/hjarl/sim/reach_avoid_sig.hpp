@@ -4,7 +4,10 @@
 //
 //   state = observation = (xA, yA, xD, yD) on the map [-1, 1]^2 (positions are clamped onto the map)
 //   action a in [-1, 1]^2: defender velocity vD * a, with |a| <= 1 (disk, the HJ model's set, default) or
-//          a clipped per axis (box, the authors' version, which lets the defender run vD sqrt(2) on diagonals)
+//          a clipped per axis (box, the authors' version, which lets the defender run vD sqrt(2) on diagonals), or
+//          vD * a / |a| (circle: always full speed, the disk's boundary, where every optimal HJ defender input lies;
+//          a = 0 stands still). With circle only the direction of the policy's mean matters, so a Gaussian policy
+//          cannot lose its angular resolution by growing its mean far outside the disk.
 //   disturbance: attacker velocity, |vA_vec| <= vA (clipped onto the disk)
 //   dynamics: p += v dt with v constant over the step, which is exact (no integrator needed)
 //   reward: distance term + capture_reward on capture - arrival_penalty on arrival, with distance term (w =
@@ -19,8 +22,9 @@
 //   initial state: attacker uniform on [-0.99, 0.99]^2 outside the destinations, defender uniform on the same
 //   square at least the capture radius away from the attacker (rejection sampling).
 //   HJ-informed curriculum (boundary_starts, off by default): with probability `fraction` a start is drawn from
-//   that distribution conditioned on |V_1v1(start)| < band, i.e. near the HJ boundary between the attacker's and the
-//   defender's winning sets, where a policy has the least slack (rejection sampling in batches of kBoundaryBatch
+//   that distribution conditioned on |V_1v1(start)| < band (side: both) or 0 <= V_1v1(start) < band (side: defender),
+//   i.e. near the HJ boundary between the attacker's and the defender's winning sets, where a policy has the least
+//   slack (rejection sampling in batches of kBoundaryBatch
 //   candidates, one value-function query per batch; after max_draws candidates without a hit the last candidate is
 //   taken and counted in boundary_start_misses()). The value function is handed in by set_start_value_function()
 //   (make_environment does it from a ValueFunctionCache); reset() throws while it is missing.
@@ -36,10 +40,11 @@
 
 namespace hjarl::sim {
 
-// Config key `boundary_starts: {fraction, band, value_function, max_draws}` of the SIG env.
+// Config key `boundary_starts: {fraction, band, side, value_function, max_draws}` of the SIG env.
 struct BoundaryStartsConfig {
   double fraction = 0.0;                   // probability that an episode starts near the HJ boundary; 0: off
   double band = 0.05;                      // near: |V_1v1(xA, yA, xD, yD)| < band
+  bool defender_side = false;              // config "side: both | defender": 0 <= V < band (the defender wins)
   std::string value_function = "sig_1v1";  // the 4D 1v1 reach-avoid value the band is measured on
   int max_draws = 4096;                    // candidates per start before giving up (counted)
   bool enabled() const { return fraction > 0.0; }
@@ -50,7 +55,8 @@ struct ReachAvoidSigConfig {
   double defender_speed = 1.5;
   double capture_radius = 0.1;
   std::vector<hj::Rectangle> destinations{{0.6, 0.8, 0.1, 0.3}};
-  bool defender_box = false;      // config "defender_action: disk | box"
+  bool defender_box = false;      // config "defender_action: disk | box | circle"
+  bool defender_circle = false;   // "circle": full speed along a / |a|
   double dt = 0.005;              // 200 Hz
   int max_steps = 2000;
   double map_half_width = 1.0;

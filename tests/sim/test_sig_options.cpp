@@ -1,7 +1,8 @@
-// The SIG game's HJ-informed start distribution (boundary_starts) against the value function it samples from:
-// a hand-written value whose band |V| < b is a known slab (so the expected mixture is computed by hand, not by the
-// sampler's code), the coarse sig_1v1 solve checked through an independent interpolation, the fallback after
-// max_draws, the configuration's checks; and the distance weight of the per-step reward.
+// The SIG game's training options. The HJ-informed start distribution (boundary_starts) against the value function
+// it samples from: a hand-written value whose band |V| < b is a known slab (so the expected mixture is computed by
+// hand, not by the sampler's code), the coarse sig_1v1 solve checked through an independent interpolation, the
+// fallback after max_draws, the configuration's checks. The distance term of the reward (weight, potential-based
+// shaping telescoping to w d_0). The circle action set (full speed along a / |a|).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -129,6 +130,27 @@ TEST(SigBoundaryStarts, EveryBoundaryStartOfTheSolvedGameLiesInTheBand) {
   EXPECT_EQ(static_cast<ReachAvoidSig&>(*env).boundary_start_misses(), 0);
 }
 
+TEST(SigBoundaryStarts, DefenderSideKeepsOnlyTheDefendersHalfOfTheBand) {
+  // V = xA - 0.3 with side: defender and fraction 1: every start has xA in [0.3, 0.35), spread evenly over it.
+  ReachAvoidSigConfig c;
+  c.boundary_starts.fraction = 1.0;
+  c.boundary_starts.defender_side = true;
+  ReachAvoidSig env(c);
+  SlabValue v(-0.3);
+  env.set_start_value_function(&v);
+  RandomStream rng(31);
+  std::vector<float> obs(4);
+  double sum = 0;
+  const int n = 4000;
+  for (int k = 0; k < n; ++k) {
+    env.reset(rng, obs);
+    ASSERT_GE(env.state()[0], 0.3);
+    ASSERT_LT(env.state()[0], 0.35);
+    sum += env.state()[0];
+  }
+  EXPECT_NEAR(sum / n, 0.325, 4 * 0.05 / std::sqrt(12.0 * n));
+}
+
 TEST(SigBoundaryStarts, WithoutAHitTheLastCandidateIsTakenAndCounted) {
   ReachAvoidSigConfig c;
   c.boundary_starts.fraction = 1.0;
@@ -176,11 +198,14 @@ TEST(SigBoundaryStarts, MissingValueFunctionAndBadKeysAreErrors) {
   EXPECT_THROW(read("{boundary_starts: {band: 0}}"), config::ConfigError);
   EXPECT_THROW(read("{boundary_starts: {fractoin: 0.5}}"), config::ConfigError);
   EXPECT_THROW(read("{distance_reward_weight: -1}"), config::ConfigError);
-  const auto t = read("{boundary_starts: {fraction: 0.25, band: 0.1, max_draws: 64}, distance_reward_weight: 0.5}");
+  EXPECT_THROW(read("{boundary_starts: {side: attacker}}"), config::ConfigError);
+  const auto t = read("{boundary_starts: {fraction: 0.25, band: 0.1, side: defender, max_draws: 64}, "
+                      "distance_reward_weight: 0.5}");
   const auto& s = std::get<ReachAvoidSigConfig>(t.env);
   EXPECT_EQ(s.boundary_starts.fraction, 0.25);
   EXPECT_EQ(s.boundary_starts.band, 0.1);
   EXPECT_EQ(s.boundary_starts.max_draws, 64);
+  EXPECT_TRUE(s.boundary_starts.defender_side);
   EXPECT_EQ(s.boundary_starts.value_function, "sig_1v1");
   EXPECT_EQ(s.distance_reward_weight, 0.5);
   struct TwoD final : hj::ValueFunctionSource {
@@ -251,6 +276,36 @@ TEST(SigReward, PotentialShapingTelescopesToTheFirstDistance) {
       "task: {name: reach_avoid_sig, env: {distance_reward: potential, shaping_gamma: 0.95}}", "test").root().child("task"));
   EXPECT_TRUE(std::get<ReachAvoidSigConfig>(t.env).distance_potential);
   EXPECT_EQ(std::get<ReachAvoidSigConfig>(t.env).shaping_gamma, 0.95);
+}
+
+}  // namespace
+}  // namespace hjarl::sim
+
+namespace hjarl::sim {
+namespace {
+
+TEST(SigGame, CircleActionsRunAtFullSpeedAlongTheActionsDirection) {
+  const auto t = read_task_config(
+      config::load_string("task: {name: reach_avoid_sig, env: {defender_action: circle}}", "test").root().child("task"));
+  const auto& c = std::get<ReachAvoidSigConfig>(t.env);
+  ASSERT_TRUE(c.defender_circle);
+  ASSERT_FALSE(c.defender_box);
+  ReachAvoidSig env(c);
+  NoDisturbance none;
+  env.set_disturbance(&none);
+  RandomStream rng(5);
+  std::vector<float> obs(4);
+  const std::vector<double> s{-0.9, -0.9, 0.0, 0.0};
+  // Inside the disk, on it and far outside: the same full-speed step along the direction; zero stands still.
+  for (const float scale : {0.05f, 1.0f, 7.0f, 0.0f}) {
+    env.reset(rng, obs);
+    env.set_state(s, obs);
+    const float a[2] = {0.6f * scale, -0.8f * scale};
+    env.step(a, obs);
+    const double n = scale == 0.0f ? 1.0 : std::hypot(double(a[0]), double(a[1]));
+    EXPECT_NEAR(env.state()[2], 1.5 * 0.005 * a[0] / n, 1e-12) << scale;
+    EXPECT_NEAR(env.state()[3], 1.5 * 0.005 * a[1] / n, 1e-12) << scale;
+  }
 }
 
 }  // namespace
