@@ -891,6 +891,8 @@ TEST(Quadrotor, ReducedSolveIsConstantAlongYawAndMatchesTheFullSolve) {
   SolverSettings settings;
   TimeSettings time;
   time.horizon = 0.02;
+  // Both solves take the same steps: below the 6D grid's CFL step, which psi' makes the smaller of the two.
+  time.max_step = 0.9 * detail::cfl_time_step(grid, detail::dissipation_over_grid(grid, full), settings);
   const auto via_model = model->solve(grid, problem, settings, time, {});
   const auto direct = solve(grid, full, problem, settings, time);
   ASSERT_EQ(via_model.values.size(), static_cast<std::size_t>(grid.size()));
@@ -908,8 +910,9 @@ TEST(Quadrotor, ReducedSolveIsConstantAlongYawAndMatchesTheFullSolve) {
     worst = std::max(worst, double(std::fabs(via_model.values[k] - direct.values[k])));
     scale = std::max(scale, double(std::fabs(direct.values[k])));
   }
-  // The full solve sees psi' in its CFL bound (smaller steps) and is otherwise the same scheme.
-  EXPECT_LE(worst, 1e-4 * scale) << "max |reduced - full| = " << worst << " of max |V| = " << scale;
+  EXPECT_EQ(via_model.steps, direct.steps);
+  // The same steps of the same scheme; p_psi is zero everywhere in the full solve and adds exact zeros.
+  EXPECT_LE(worst, 1e-6 * scale) << "max |reduced - full| = " << worst << " of max |V| = " << scale;
   RecordProperty("reduced_vs_full_max_abs_diff", std::to_string(worst));
 }
 

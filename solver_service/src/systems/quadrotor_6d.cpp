@@ -60,13 +60,9 @@ class Quadrotor6dModel final : public SystemModel {
       const Index outer = k / inner, rest = k % inner;
       reduced.target[k] = problem.target[outer * psi_points * inner + rest];
     }
-    // The reduced solve takes the full grid's CFL step (psi' counts in it), so it performs exactly the
-    // arithmetic of the 6D solve: p_psi is zero everywhere and adds exact zeros.
-    TimeSettings same_steps = time;
-    const double full_step =
-        detail::cfl_time_step(grid, detail::dissipation_over_grid(grid, full_.system()), settings);
-    same_steps.max_step = time.max_step > 0.0 ? std::min(time.max_step, full_step) : full_step;
-    auto result = hj::solve(small, reduced_, reduced, settings, same_steps, progress);
+    // The reduced problem's own CFL step: psi' bounds no step of it (the 6D grid's bound, with psi', would take
+    // 3 to 5 % more steps and a pass over 15x the nodes to compute).
+    auto result = hj::solve(small, reduced_, reduced, settings, time, progress);
     auto broadcast = [&](const std::vector<float>& v) {
       std::vector<float> out(static_cast<std::size_t>(grid.size()));
 #pragma omp parallel for schedule(static)
