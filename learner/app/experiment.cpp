@@ -14,6 +14,7 @@
 // of that value and the bridge's pursuit defender are reference rows. Writes REPORT.md, experiment.json, the games
 // (games/) and the trajectory figure.
 #include "experiment.hpp"
+#include "experiment_quadrotor.hpp"
 
 #include <algorithm>
 #include <array>
@@ -839,6 +840,8 @@ class Commands final : public ExperimentCommands {
     dubins_->add_option("--domain", d_.domain, "DDS domain of the simulated robots (isolated)")->capture_default_str()
         ->check(CLI::Range(0, 232));
     dubins_->add_option("--workers", d_.workers, "rollout worker threads (default: the config's)");
+
+    quadrotor_ = add_quadrotor_command(*experiment_, q_);
   }
   bool parsed() const override { return experiment_->parsed(); }
   int run(const std::atomic<bool>* stop) const override {
@@ -859,6 +862,7 @@ class Commands final : public ExperimentCommands {
         if (!d_.train_dir.empty()) command += " --train-dir " + d_.train_dir;
         return run_reach_avoid_dubins(d_, command, stop);
       }
+      if (quadrotor_->parsed()) return run_quadrotor_experiment(q_, quadrotor_command_line(q_), stop);
     } catch (const std::exception& ex) {
       std::fprintf(stderr, "hjarl experiment: %s\n", ex.what());
       return 1;
@@ -869,7 +873,9 @@ class Commands final : public ExperimentCommands {
  private:
   SigOptions o_;
   DubinsOptions d_;
+  QuadrotorOptions q_;
   CLI::App* experiment_ = nullptr;
+  CLI::App* quadrotor_ = nullptr;
   CLI::App* sig_ = nullptr;
   CLI::App* dubins_ = nullptr;
 };

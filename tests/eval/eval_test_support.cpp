@@ -2,7 +2,12 @@
 
 #include "../support/solve_from_yaml.hpp"
 
+#include <sys/wait.h>
 #include <unistd.h>
+
+#include <cstdio>
+#include <fstream>
+#include <sstream>
 
 #include "hjarl/common/config.hpp"
 #include "hjarl/hj/solve_config.hpp"
@@ -46,6 +51,26 @@ std::filesystem::path fresh_dir(const std::string& name) {
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir;
+}
+
+std::string read_text(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::filesystem::path binary(const std::string& name) { return std::filesystem::path(HJARL_BINARY_DIR) / "bin" / name; }
+
+int run_command(const std::string& command, std::string* out) {
+  FILE* p = ::popen((command + (out ? "" : " > /dev/null")).c_str(), "r");
+  if (!p) return -1;
+  char buf[4096];
+  std::string text;
+  while (std::size_t n = std::fread(buf, 1, sizeof buf, p)) text.append(buf, n);
+  const int rc = ::pclose(p);
+  if (out) *out = text;
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
 }
 
 }  // namespace hjarl::eval::test

@@ -16,4 +16,12 @@ const hj::ValueFunction& sig_1v0();
 // A fresh, empty folder under the system's temporary directory.
 std::filesystem::path fresh_dir(const std::string& name);
 
+// The whole file ("" when it cannot be read).
+std::string read_text(const std::filesystem::path& p);
+// build/bin/<name> of the build the tests belong to.
+std::filesystem::path binary(const std::string& name);
+// Runs a shell command line; returns its exit status (-1 when it did not exit), its stdout into *out (else
+// discarded).
+int run_command(const std::string& command, std::string* out = nullptr);
+
 }  // namespace hjarl::eval::test

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "eval_test_support.hpp"
 #include "hjarl/eval/experiment_quadrotor.hpp"
 
 namespace hjarl::eval {
@@ -70,12 +71,13 @@ TEST(QuadrotorExperiment, PlotDrawsEachCurveInItsColour) {
   };
   const cv::Scalar a = learning_curve_colour(0), b = learning_curve_colour(1);
   ASSERT_NE(a, b);
-  // Both panels span the rows from 90 to 470; the length range is [55, 1045] after padding, so the high curve
-  // (1000) sits near the top (row ~107) and the low one (100) near the bottom (row ~453).
-  EXPECT_GT(count_colour(a, 95, 120), 400) << "the high curve along the top of both panels";
-  EXPECT_EQ(count_colour(a, 200, 470), 0);
-  EXPECT_GT(count_colour(b, 440, 470), 400) << "the low curve along the bottom of both panels";
-  EXPECT_EQ(count_colour(b, 95, 300), 0);
+  // Both panels span the rows from 110 to 490; the length range is [55, 1045] after padding, so the high curve
+  // (1000) sits near the top (row ~127) and the low one (100) near the bottom (row ~473); the return panel's
+  // range [-52.5, 2.5] puts them on the same rows.
+  EXPECT_GT(count_colour(a, 115, 140), 800) << "the high curve along the top of both panels";
+  EXPECT_EQ(count_colour(a, 220, 490), 0);
+  EXPECT_GT(count_colour(b, 460, 490), 800) << "the low curve along the bottom of both panels";
+  EXPECT_EQ(count_colour(b, 115, 320), 0);
 }
 
 json method(const std::string& name, double hj, double random, double constant) {
@@ -125,6 +127,74 @@ TEST(QuadrotorExperiment, ReportHasBothTablesAndTheVerdict) {
   EXPECT_NE(md.find("RAP: not available (no config)"), std::string::npos);
   EXPECT_NE(md.find("![learning curves](learning_curves.png)"), std::string::npos);
   EXPECT_NE(md.find("Overall: **passed**"), std::string::npos) << md;
+}
+
+
+// A real (tiny) experiment through the binary: 3 levels on a 7^6 grid, a few thousand steps per method, 2 x 2
+// episodes; then the same command again reuses the solves, the runs and the evaluations.
+TEST(QuadrotorExperiment, TinyRunWritesReportAndResumes) {
+  if (!fs::exists(test::binary("hjarl"))) GTEST_SKIP() << "build the hjarl target first";
+  const fs::path dir = test::fresh_dir("tiny_quadrotor"), configs = dir / "configs", out = dir / "out";
+  fs::create_directories(configs);
+  const std::string source = HJARL_SOURCE_DIR;
+  auto shrink = [&](const fs::path& from, const fs::path& to, std::vector<std::pair<std::string, std::string>> edits) {
+    std::string text = test::read_text(from);
+    ASSERT_FALSE(text.empty()) << from;
+    for (const auto& [a, b] : edits) {
+      const auto at = text.find(a);
+      ASSERT_NE(at, std::string::npos) << a << " in " << from;
+      text.replace(at, a.size(), b);
+    }
+    std::ofstream(to) << text;
+  };
+  const std::pair<std::string, std::string> three_levels{"levels: {from: 0.0, to: 2.0, count: 21}",
+                                                         "levels: {from: 0.0, to: 2.0, count: 3}"};
+  shrink(source + "/configs/quadrotor.yaml", dir / "quadrotor.yaml",
+         {three_levels, {"points: [15, 15, 15, 15, 15, 15]", "points: [7, 7, 7, 7, 7, 7]"}, {"horizon: 2.0", "horizon: 0.1"}});
+  for (const std::string m : {"hjarl", "ppo", "rarl"}) {
+    std::vector<std::pair<std::string, std::string>> edits{{"num_envs: 32", "num_envs: 2"},
+                                                           {"num_steps: 2048", "num_steps: 256"},
+                                                           {"num_minibatches: 1024", "num_minibatches: 8"},
+                                                           {"episodes: 30", "episodes: 0"}};
+    if (m == "hjarl") edits.push_back(three_levels);
+    shrink(source + "/configs/train/quadrotor_" + m + ".yaml", configs / ("quadrotor_" + m + ".yaml"), edits);
+  }
+  const std::string command = test::binary("hjarl").string() + " experiment quadrotor --steps 1024 --methods hjarl,ppo,rarl,rap" +
+                              " --episodes 2 --eval-seeds 2 --configs " + configs.string() + " --solve-config " +
+                              (dir / "quadrotor.yaml").string() + " --value-functions " + (dir / "vf").string() +
+                              " --out " + out.string();
+  ASSERT_EQ(test::run_command(command + " 2>" + (dir / "stderr1.txt").string()), 0) << test::read_text(dir / "stderr1.txt");
+  const auto e = json::parse(test::read_text(out / "experiment.json"));
+  ASSERT_EQ(e["methods"].size(), 4u);
+  for (int k = 0; k < 3; ++k) {
+    const auto& m = e["methods"][k];
+    ASSERT_TRUE(m["available"].get<bool>()) << m.dump();
+    EXPECT_FALSE(m["reused"].get<bool>());
+    for (const char* d : kQuadrotorDisturbances) {
+      const auto& c = m["results"][d];
+      EXPECT_EQ(c["episodes"], 4) << m["name"] << " " << d;
+      EXPECT_GE(c["length_mean"].get<double>(), 1.0);
+      EXPECT_LE(c["length_mean"].get<double>(), 1000.0);
+      EXPECT_EQ(c["length_per_seed"].size(), 2u);
+      // The mean over all episodes is the mean of the two seeds' means (equal episodes per seed).
+      EXPECT_NEAR(c["length_mean"].get<double>(),
+                  0.5 * (c["length_per_seed"][0].get<double>() + c["length_per_seed"][1].get<double>()), 1e-9);
+      EXPECT_TRUE(fs::exists(out / c["file"].get<std::string>()));
+    }
+  }
+  EXPECT_FALSE(e["methods"][3]["available"].get<bool>()) << "no quadrotor_rap.yaml in the configs folder";
+  EXPECT_EQ(e["value_function_solves"].size(), 3u);
+  EXPECT_TRUE(fs::exists(out / "learning_curves.png"));
+  EXPECT_NE(test::read_text(out / "REPORT.md").find("| paper, RAP | 257 +- 411 | 802 +- 394 | 675 +- 458 |"),
+            std::string::npos);
+
+  ASSERT_EQ(test::run_command(command + " 2>" + (dir / "stderr2.txt").string()), 0) << test::read_text(dir / "stderr2.txt");
+  const auto e2 = json::parse(test::read_text(out / "experiment.json"));
+  for (int k = 0; k < 3; ++k) EXPECT_TRUE(e2["methods"][k]["reused"].get<bool>());
+  for (const auto& s : e2["value_function_solves"]) EXPECT_TRUE(s["reused"].get<bool>());
+  const std::string err2 = test::read_text(dir / "stderr2.txt");
+  EXPECT_EQ(err2.find("evaluating"), std::string::npos) << "finished evaluations are reused:\n" << err2;
+  EXPECT_EQ(e2["methods"][0]["results"], e["methods"][0]["results"]);
 }
 
 }  // namespace

@@ -80,7 +80,9 @@ void draw_panel(cv::Mat& img, int left, int top, int w, int h, const std::vector
   }
   if (!(xr.hi > xr.lo)) xr.hi = xr.lo + 1.0;
   const Range y = yr.padded();
-  figure::draw_axes(img, left, top, w, h, xr.lo, xr.hi, y.lo, y.hi, "environment steps", y_label);
+  // The panel's quantity as its title: draw_axes puts y labels at the image's left edge, which two panels share.
+  figure::draw_axes(img, left, top, w, h, xr.lo, xr.hi, y.lo, y.hi, "environment steps", "");
+  figure::put_text_centred(img, y_label, left + w / 2, top - 8, 0.6, 1);
   for (std::size_t k = 0; k < curves.size(); ++k) {
     const auto& c = curves[k];
     const auto& v = lengths ? c.episode_length : c.episode_return;
@@ -95,7 +97,7 @@ void draw_panel(cv::Mat& img, int left, int top, int w, int h, const std::vector
 }  // namespace
 
 cv::Mat plot_learning_curves(const std::vector<LearningCurve>& curves, const std::string& title) {
-  constexpr int kPanelW = 560, kPanelH = 380, kLeft = 110, kTop = 90, kGap = 150;
+  constexpr int kPanelW = 560, kPanelH = 380, kLeft = 90, kTop = 110, kGap = 110;
   cv::Mat img(kTop + kPanelH + 80, kLeft + 2 * kPanelW + kGap + 30, CV_8UC3, cv::Scalar(255, 255, 255));
   figure::put_text(img, title, 20, 34, 0.75, 2);
   // Legend: one swatch per curve along the top.
@@ -105,9 +107,13 @@ cv::Mat plot_learning_curves(const std::vector<LearningCurve>& curves, const std
     figure::put_text(img, curves[k].label, x + 36, 64, 0.55, 1);
     x += 60 + figure::text_width(curves[k].label, 0.55, 1);
   }
-  draw_panel(img, kLeft, kTop, kPanelW, kPanelH, curves, true, "length");
-  draw_panel(img, kLeft + kPanelW + kGap, kTop, kPanelW, kPanelH, curves, false, "return");
+  draw_panel(img, kLeft, kTop, kPanelW, kPanelH, curves, true, "mean episode length");
+  draw_panel(img, kLeft + kPanelW + kGap, kTop, kPanelW, kPanelH, curves, false, "mean episode return");
   return img;
+}
+
+void write_learning_curves_png(const std::vector<LearningCurve>& curves, const std::string& title, const fs::path& png) {
+  figure::write_png(plot_learning_curves(curves, title), png);
 }
 
 json quadrotor_acceptance(const json& e) {
@@ -163,7 +169,7 @@ std::string render_quadrotor_report(const json& e) {
   md << "Each method trained for " << steps << " environment steps (seed " << e.value("seed", 0ULL)
      << "), then its deterministic policy flew " << e.value("episodes", 10) << " episodes x " << e.value("eval_seeds", 3)
      << " seeds (first seed " << e.value("first_eval_seed", 0ULL)
-     << ") under each disturbance (REFERENCE.md 3): random HJ = a level drawn uniformly from the 21 per episode, then "
+     << ") under each disturbance (REFERENCE.md 3): random HJ = a level drawn uniformly per episode from the HJ levels (the paper: 21), then "
         "the HJ worst case; random = uniform roll and pitch torques +-1.2 x 5.3e-3 N m, fresh each physics step; "
         "constant = the wind (0.003, 0.003, 0) N m. An episode lasts at most 1000 control steps (10 s); shorter means "
         "a crash. Produced by `"

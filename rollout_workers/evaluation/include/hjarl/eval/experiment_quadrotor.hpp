@@ -58,6 +58,9 @@ LearningCurve read_learning_curve(const std::filesystem::path& stats_jsonl, cons
 // Two panels side by side, mean episode length and mean episode return of the training episodes against
 // environment steps, one coloured line per curve (colours in curve order, see learning_curve_colour), a legend.
 cv::Mat plot_learning_curves(const std::vector<LearningCurve>& curves, const std::string& title);
+// plot_learning_curves written as PNG (parent directories created); throws std::runtime_error naming the path.
+void write_learning_curves_png(const std::vector<LearningCurve>& curves, const std::string& title,
+                               const std::filesystem::path& png);
 // The BGR colour of the k-th curve.
 cv::Scalar learning_curve_colour(std::size_t k);
 
