@@ -3,17 +3,20 @@
 # reach-avoid set, 1v0 outside). Value functions: `hjarl-solver solve -c configs/sig_game.yaml`.
 # PPO as the authors trained it (Stable-Baselines3): 64-64 tanh, lr 3e-4, 2048 steps x 4 envs, minibatch 64,
 # 15 epochs, lambda 0.95, clip 0.2, no entropy bonus, value coefficient 0.5, grad-norm 0.5, stop the update when
-# approx KL > 1.5 x 0.01; 1e7 steps. Four settings differ from theirs (measured over seeds 1-3 on the 39x39 capture
+# approx KL > 1.5 x 0.01; 1e7 steps. Five settings differ from theirs (measured over seeds 1-3 on the 39x39 capture
 # maps: recall of the HJ defender-win starts at (0.5, 0) / (0, 0) / (-0.5, -0.5) went from 0.979-0.990 /
-# 0.952-0.979 / 0.887-0.962 with the authors' settings to 0.985-0.987 / 0.982-0.988 / 0.947-0.967):
+# 0.952-0.979 / 0.887-0.962 with the authors' settings to 0.985-0.987 / 0.982-0.988 / 0.947-0.967 with the first
+# four, and to 0.985-0.989 / 0.980-0.988 / 0.969-0.974 with all five):
 #   gamma 0.999 (their 0.99): a game from (-0.5, -0.5) lasts ~180 steps, and 0.99^180 = 0.16 left little of the
 #     +-200 outcome against the per-step distance term;
 #   distance_reward_weight 0.1 (their 1): the per-step -|pA - pD| pulls towards pure pursuit, the outcome is the task;
 #   anneal_lr true (their constant rate) and log_std_final -2.5 (a cap on the log-std falling linearly from 0 to
-#     -2.5 over the run): less noise late in training for the policy to refine its heading near the HJ boundary.
+#     -2.5 over the run): less noise late in training for the policy to refine its heading near the HJ boundary;
+#   boundary_starts (an HJ-informed curriculum): a quarter of the episodes start where 0 <= V_1v1 < 0.05, the
+#     defender's side of the HJ boundary, where the learned heading was off by ~20 degrees (the rest uniform).
 # The authors' settings: --set ppo.gamma=0.99 --set task.env.distance_reward_weight=1 --set ppo.anneal_lr=false
-# and drop policy.log_std_final. Further options (measured, not better; docs in reach_avoid_sig.hpp):
-# task.env.boundary_starts (HJ-informed curriculum), distance_reward: potential, defender_action: circle.
+# --set task.env.boundary_starts.fraction=0, and drop policy.log_std_final. Further options (measured, not better;
+# docs in reach_avoid_sig.hpp): distance_reward: potential, defender_action: circle, boundary_starts side: both.
 run:
   name: sig_hjarl
   seed: 1
@@ -33,6 +36,7 @@ task:
     destinations: [[0.6, 0.8, 0.1, 0.3]]
     defender_action: disk      # the HJ model's set (REFERENCE.md 1 fix)
     distance_reward_weight: 0.1   # per-step reward -0.1 |pA - pD| (the authors': 1)
+    boundary_starts: {fraction: 0.25, band: 0.05, side: defender, value_function: sig_1v1}
     dt: 0.005
     max_steps: 2000
   disturbance:
