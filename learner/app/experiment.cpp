@@ -15,6 +15,7 @@
 // (games/) and the trajectory figure.
 #include "experiment.hpp"
 #include "experiment_quadrotor.hpp"
+#include "experiment_runs.hpp"
 
 #include <algorithm>
 #include <array>
@@ -50,83 +51,6 @@ using nlohmann::json;
 
 namespace {
 
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
-std::string utc_now() {
-  const std::time_t t = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return buf;
-}
-
-// `git rev-parse HEAD` of the working directory's repository, "unknown" without git or outside a repository.
-std::string git_revision() {
-  FILE* p = ::popen("git rev-parse HEAD 2>/dev/null", "r");
-  if (!p) return "unknown";
-  char buf[128] = "";
-  const bool got = std::fgets(buf, sizeof buf, p) != nullptr;
-  const int rc = ::pclose(p);
-  std::string s = got ? buf : "";
-  while (!s.empty() && (s.back() == '\n' || s.back() == '\r')) s.pop_back();
-  if (rc != 0 || s.size() != 40) return "unknown";
-  return s;
-}
-
-// Whether the working tree has uncommitted changes to tracked files (`git status --porcelain -uno`); null when
-// git cannot tell.
-json git_dirty() {
-  FILE* p = ::popen("git status --porcelain -uno 2>/dev/null", "r");
-  if (!p) return nullptr;
-  char buf[256];
-  bool any = false;
-  while (std::fgets(buf, sizeof buf, p)) any = true;
-  if (::pclose(p) != 0) return nullptr;
-  return any;
-}
-
-json read_json_file(const fs::path& p) {
-  std::ifstream in(p);
-  if (!in) return nullptr;
-  try {
-    return json::parse(in);
-  } catch (const std::exception&) {
-    return nullptr;
-  }
-}
-
-void write_text(const fs::path& p, const std::string& text) {
-  if (p.has_parent_path()) fs::create_directories(p.parent_path());
-  const fs::path tmp = p.string() + ".tmp";
-  {
-    std::ofstream out(tmp);
-    out << text;
-    if (!out) throw std::runtime_error("cannot write " + tmp.string());
-  }
-  fs::rename(tmp, p);
-}
-
-std::vector<std::string> split(const std::string& text) {
-  std::vector<std::string> out;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    if (!item.empty()) out.push_back(item);
-  }
-  return out;
-}
-
-std::string method_label(const std::string& m) {
-  if (m == "hjarl") return "HJARL";
-  if (m == "ppo") return "PPO";
-  if (m == "rarl") return "RARL";
-  if (m == "rap") return "RAP";
-  return m;
-}
-
 struct SigOptions {
   std::int64_t steps = 10'000'000;
   std::string methods = "hjarl,ppo,rarl,rap";
@@ -137,9 +61,6 @@ struct SigOptions {
   int lattice_points = 39;
   int workers = 0;  // 0: the config's
 };
-
-// The stamp a finished run leaves in its folder; a rerun with an equal stamp reuses the run.
-constexpr const char* kStampFile = "experiment_run.json";
 
 int run_reach_avoid_sig(const SigOptions& o, const std::string& command, const std::atomic<bool>* stop) {
   const auto t_start = std::chrono::steady_clock::now();
@@ -188,82 +109,19 @@ int run_reach_avoid_sig(const SigOptions& o, const std::string& command, const s
 
   std::vector<json> learned;
   for (const std::string& name : split(o.methods)) {
-    json m;
-    m["name"] = name;
-    m["label"] = method_label(name);
-    m["reference"] = false;
-    m["available"] = false;
-    const fs::path config_path = fs::path(o.configs) / ("sig_" + name + ".yaml");
-    m["config"] = config_path.string();
-    const fs::path run_dir = out / "train" / name;
-    m["run_dir"] = run_dir.string();
-    if (!fs::exists(config_path)) {
-      m["reason"] = "no config " + config_path.string();
-      std::fprintf(stderr, "reach-avoid-sig: %s not available: no config %s\n", name.c_str(), config_path.c_str());
-      learned.push_back(m);
-      continue;
-    }
-    worker::TrainConfig config;
-    std::string effective;
-    try {
-      auto doc = config::load_file(config_path);
-      doc.set("run.output_dir", "\"" + run_dir.string() + "\"");
-      doc.set("run.total_steps", std::to_string(o.steps));
-      doc.set("run.seed", std::to_string(o.seed));
-      doc.set("run.value_function_dir", "\"" + o.value_functions + "\"");
-      doc.set("run.overwrite", "true");
-      if (o.workers > 0) doc.set("run.workers", std::to_string(o.workers));
-      config = worker::read_train_config(doc);
-      effective = doc.dump();
-      if (config.task.name != "reach_avoid_sig") throw std::runtime_error("task " + config.task.name + " is not reach_avoid_sig");
-    } catch (const std::exception& ex) {
-      m["reason"] = std::string("config ") + config_path.string() + " cannot be used: " + ex.what();
-      std::fprintf(stderr, "reach-avoid-sig: %s not available: %s\n", name.c_str(), ex.what());
-      learned.push_back(m);
-      continue;
-    }
-    if (!have_env) {
-      setup.env = std::get<sim::ReachAvoidSigConfig>(config.task.env);
-      if (config.task.disturbance.kind == sim::DisturbanceKind::hj_attacker) {
-        setup.vf_1v1 = config.task.disturbance.value_function_1v1;
-        setup.vf_1v0 = config.task.disturbance.value_function_1v0;
+    MethodRun run{"reach-avoid-sig", name, fs::path(o.configs) / ("sig_" + name + ".yaml"), out / "train" / name,
+                  "reach_avoid_sig", o.steps, o.seed, o.value_functions, o.workers};
+    auto trained = train_or_reuse(run, stop);
+    if (trained.stopped) return 130;
+    if (trained.config && !have_env) {
+      setup.env = std::get<sim::ReachAvoidSigConfig>(trained.config->task.env);
+      if (trained.config->task.disturbance.kind == sim::DisturbanceKind::hj_attacker) {
+        setup.vf_1v1 = trained.config->task.disturbance.value_function_1v1;
+        setup.vf_1v0 = trained.config->task.disturbance.value_function_1v0;
       }
       have_env = true;
     }
-    const std::string sha = sha256_hex(effective);
-    m["config_sha256"] = sha;
-    m["algorithm"] = config.learner.algorithm;
-    const json stamp = {{"config_sha256", sha}, {"steps", o.steps}, {"seed", o.seed}};
-    const json old = read_json_file(run_dir / kStampFile);
-    const bool reuse = old.is_object() && old.value("config_sha256", "") == sha && old.value("steps", -1LL) == o.steps &&
-                       old.value("seed", 0ULL) == o.seed && fs::exists(run_dir / "policy" / "manifest.json");
-    if (reuse) {
-      std::fprintf(stderr, "reach-avoid-sig: %s: reusing %s (same config, %lld steps, seed %llu)\n", name.c_str(),
-                   run_dir.c_str(), static_cast<long long>(o.steps), static_cast<unsigned long long>(o.seed));
-      m["reused"] = true;
-      m["train_seconds"] = old.value("train_seconds", 0.0);
-    } else {
-      std::fprintf(stderr, "reach-avoid-sig: training %s (%s): %lld steps, seed %llu, into %s\n", name.c_str(),
-                   config.learner.algorithm.c_str(), static_cast<long long>(o.steps),
-                   static_cast<unsigned long long>(o.seed), run_dir.c_str());
-      fs::remove(run_dir / kStampFile);
-      ProgressLine progress(progress_outcome(config.task.name));
-      const auto result = worker::train_in_process(config, std::nullopt, &progress, stop);
-      progress.finish();
-      if (stop && *stop) {
-        std::fprintf(stderr, "reach-avoid-sig: stopped while training %s (rerun to start it again)\n", name.c_str());
-        return 130;
-      }
-      json s = stamp;
-      s["train_seconds"] = result.wall_seconds;
-      s["finished"] = utc_now();
-      s["updates"] = result.updates;
-      write_text(run_dir / kStampFile, s.dump(2) + "\n");
-      m["reused"] = false;
-      m["train_seconds"] = result.wall_seconds;
-    }
-    m["available"] = true;
-    learned.push_back(m);
+    learned.push_back(std::move(trained.record));
   }
 
   // The reference row first, then the methods in the order asked for.
@@ -429,82 +287,20 @@ int run_reach_avoid_dubins(const DubinsOptions& o, const std::string& command, c
   bool have_env = false;
   std::vector<json> learned;
   for (const std::string& name : split(o.methods)) {
-    json m = {{"name", name}, {"label", method_label(name)}, {"reference", false}, {"available", false}};
-    const fs::path config_path = fs::path(o.configs) / ("dubins_" + name + ".yaml");
-    m["config"] = config_path.string();
-    const fs::path run_dir = (o.train_dir.empty() ? out / "train" : fs::path(o.train_dir)) / name;
-    m["run_dir"] = run_dir.string();
-    if (!fs::exists(config_path)) {
-      m["reason"] = "no config " + config_path.string();
-      std::fprintf(stderr, "reach-avoid-dubins: %s not available: no config %s\n", name.c_str(), config_path.c_str());
-      learned.push_back(m);
-      continue;
-    }
-    worker::TrainConfig config;
-    std::string effective;
-    try {
-      auto doc = config::load_file(config_path);
-      doc.set("run.output_dir", "\"" + run_dir.string() + "\"");
-      doc.set("run.total_steps", std::to_string(o.steps));
-      doc.set("run.seed", std::to_string(o.seed));
-      doc.set("run.value_function_dir", "\"" + o.value_functions + "\"");
-      doc.set("run.overwrite", "true");
-      if (o.workers > 0) doc.set("run.workers", std::to_string(o.workers));
-      config = worker::read_train_config(doc);
-      effective = doc.dump();
-      if (config.task.name != "reach_avoid_dubins")
-        throw std::runtime_error("task " + config.task.name + " is not reach_avoid_dubins");
-    } catch (const std::exception& ex) {
-      m["reason"] = std::string("config ") + config_path.string() + " cannot be used: " + ex.what();
-      std::fprintf(stderr, "reach-avoid-dubins: %s not available: %s\n", name.c_str(), ex.what());
-      learned.push_back(m);
-      continue;
-    }
-    if (!have_env) {
-      game = std::get<sim::ReachAvoidDubinsConfig>(config.task.env);
-      have_env = true;
-    }
-    if (config.task.disturbance.kind == sim::DisturbanceKind::hj_attacker) vf_1v0 = config.task.disturbance.value_function_1v0;
-    const std::string sha = sha256_hex(effective);
-    m["config_sha256"] = sha;
-    m["algorithm"] = config.learner.algorithm;
-    const json old = read_json_file(run_dir / kStampFile);
-    const bool reuse = old.is_object() && old.value("config_sha256", "") == sha && old.value("steps", -1LL) == o.steps &&
-                       old.value("seed", 0ULL) == o.seed && fs::exists(run_dir / "policy" / "manifest.json");
-    if (reuse) {
-      std::fprintf(stderr, "reach-avoid-dubins: %s: reusing %s (same config, %lld steps, seed %llu)\n", name.c_str(),
-                   run_dir.c_str(), static_cast<long long>(o.steps), static_cast<unsigned long long>(o.seed));
-      m["reused"] = true;
-      m["train_seconds"] = old.value("train_seconds", 0.0);
-      if (old.contains("training_evaluation")) m["training_evaluation"] = old["training_evaluation"];
-    } else {
-      std::fprintf(stderr, "reach-avoid-dubins: training %s (%s): %lld steps, seed %llu, into %s\n", name.c_str(),
-                   config.learner.algorithm.c_str(), static_cast<long long>(o.steps),
-                   static_cast<unsigned long long>(o.seed), run_dir.c_str());
-      fs::remove(run_dir / kStampFile);
-      ProgressLine progress(progress_outcome(config.task.name));
-      const auto result = worker::train_in_process(config, std::nullopt, &progress, stop);
-      progress.finish();
-      if (stop && *stop) {
-        std::fprintf(stderr, "reach-avoid-dubins: stopped while training %s (rerun to start it again)\n", name.c_str());
-        return 130;
+    MethodRun run{"reach-avoid-dubins", name, fs::path(o.configs) / ("dubins_" + name + ".yaml"),
+                  (o.train_dir.empty() ? out / "train" : fs::path(o.train_dir)) / name, "reach_avoid_dubins", o.steps,
+                  o.seed, o.value_functions, o.workers};
+    auto trained = train_or_reuse(run, stop);
+    if (trained.stopped) return 130;
+    if (trained.config) {
+      if (!have_env) {
+        game = std::get<sim::ReachAvoidDubinsConfig>(trained.config->task.env);
+        have_env = true;
       }
-      json s = {{"config_sha256", sha}, {"steps", o.steps}, {"seed", o.seed}};
-      s["train_seconds"] = result.wall_seconds;
-      s["finished"] = utc_now();
-      s["updates"] = result.updates;
-      if (result.evaluation) {
-        json t = {{"episodes", result.evaluation->episodes}, {"return_mean", result.evaluation->return_mean}};
-        for (const auto& [outcome, rate] : result.evaluation->outcome_rates) t[outcome] = rate;
-        s["training_evaluation"] = t;
-        m["training_evaluation"] = t;
-      }
-      write_text(run_dir / kStampFile, s.dump(2) + "\n");
-      m["reused"] = false;
-      m["train_seconds"] = result.wall_seconds;
+      if (trained.config->task.disturbance.kind == sim::DisturbanceKind::hj_attacker)
+        vf_1v0 = trained.config->task.disturbance.value_function_1v0;
     }
-    m["available"] = true;
-    learned.push_back(m);
+    learned.push_back(std::move(trained.record));
   }
   if (!have_env) {
     std::fprintf(stderr, "reach-avoid-dubins: no training config could be read; the game's defaults are played\n");

@@ -30,21 +30,11 @@ using nlohmann::json;
 
 namespace {
 
+using test::binary;
+using test::read_text;
+
+
 constexpr double kPi = 3.14159265358979323846;
-
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-fs::path binary(const std::string& name) { return fs::path(HJARL_BINARY_DIR) / "bin" / name; }
-
-int run(const std::string& command) {
-  const int rc = std::system((command + " > /dev/null").c_str());
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-}
 
 // A defender that never turns (action 0): with a non-turning attacker both cars drive straight lines.
 class StraightDefender final : public Defender {
@@ -254,7 +244,7 @@ evaluation: {episodes: 2, seed: 5}
       " --value-functions " + vfs.string() + " --starts " + (dir / "starts.csv").string() + " --out " + out.string() +
       " --bin-dir " + (fs::path(HJARL_BINARY_DIR) / "bin").string() + " --bridge-script " + HJARL_SOURCE_DIR +
       "/robot_bridge/scripts/seven_games.sh --domain " + domain;
-  ASSERT_EQ(run(command + " 2>" + (dir / "stderr1.txt").string()), 0) << read_text(dir / "stderr1.txt");
+  ASSERT_EQ(test::run_command(command + " 2>" + (dir / "stderr1.txt").string()), 0) << read_text(dir / "stderr1.txt");
   const auto e = json::parse(read_text(out / "experiment.json"));
   EXPECT_EQ(e["experiment"], "reach-avoid-dubins");
   EXPECT_EQ(e["steps"], 4096);
@@ -292,7 +282,7 @@ evaluation: {episodes: 2, seed: 5}
   EXPECT_FALSE(fig.empty());
 
   const auto stamp_time = fs::last_write_time(out / "robots" / "hjarl" / "stamp.json");
-  ASSERT_EQ(run(command + " 2>" + (dir / "stderr2.txt").string()), 0) << read_text(dir / "stderr2.txt");
+  ASSERT_EQ(test::run_command(command + " 2>" + (dir / "stderr2.txt").string()), 0) << read_text(dir / "stderr2.txt");
   const auto e2 = json::parse(read_text(out / "experiment.json"));
   EXPECT_TRUE(e2["methods"][1]["reused"].get<bool>());
   EXPECT_TRUE(e2["methods"][1]["sim"]["reused"].get<bool>());

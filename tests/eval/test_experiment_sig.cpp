@@ -26,26 +26,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using test::binary;
+using test::read_text;
 
-fs::path binary(const std::string& name) { return fs::path(HJARL_BINARY_DIR) / "bin" / name; }
-
-// Runs a command line; returns its exit status, stdout into *out.
-int run(const std::string& command, std::string* out = nullptr) {
-  FILE* p = ::popen((command + (out ? "" : " > /dev/null")).c_str(), "r");
-  if (!p) return -1;
-  char buf[4096];
-  std::string text;
-  while (std::size_t n = std::fread(buf, 1, sizeof buf, p)) text.append(buf, n);
-  const int rc = ::pclose(p);
-  if (out) *out = text;
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-}
 
 // The coarse value functions of the test support, saved once into a folder the binaries can read.
 const fs::path& value_function_dir() {
@@ -187,7 +170,7 @@ evaluation: {episodes: 2, seed: 5}
                               " --methods hjarl,rarl --lattice-points 5 --configs " + configs.string() +
                               " --value-functions " + value_function_dir().string() + " --out " + out.string() +
                               " 2>" + (dir / "stderr1.txt").string();
-  ASSERT_EQ(run(command), 0) << read_text(dir / "stderr1.txt");
+  ASSERT_EQ(test::run_command(command), 0) << read_text(dir / "stderr1.txt");
   const auto e = nlohmann::json::parse(read_text(out / "experiment.json"));
   EXPECT_EQ(e["steps"], 512);
   EXPECT_EQ(e["seed"], 3);
@@ -236,7 +219,7 @@ evaluation: {episodes: 2, seed: 5}
                             " --methods hjarl,rarl --lattice-points 5 --configs " + configs.string() +
                             " --value-functions " + value_function_dir().string() + " --out " + out.string() +
                             " 2>" + (dir / "stderr2.txt").string();
-  ASSERT_EQ(run(again), 0) << read_text(dir / "stderr2.txt");
+  ASSERT_EQ(test::run_command(again), 0) << read_text(dir / "stderr2.txt");
   const auto e2 = nlohmann::json::parse(read_text(out / "experiment.json"));
   EXPECT_TRUE(e2["methods"][1]["reused"].get<bool>());
   EXPECT_EQ(fs::last_write_time(stamp), stamp_time);
@@ -262,11 +245,11 @@ TEST(EvalCommand, UmbrellaCommandMatchesTheAlias) {
                                  std::string("capture-map --standing --attacker scripted --lattice-points 5"),
                                  std::string("critic-map --hj-critic --defender=0,0 --lattice-points 6")}) {
     std::string out_a, out_b;
-    ASSERT_EQ(run(binary("hjarl").string() + " eval " + args + vf + " --out " + (dir / "a").string() + " 2>/dev/null",
+    ASSERT_EQ(test::run_command(binary("hjarl").string() + " eval " + args + vf + " --out " + (dir / "a").string() + " 2>/dev/null",
                   &out_a),
               0)
         << args;
-    ASSERT_EQ(run(binary("hjarl-eval").string() + " " + args + vf + " --out " + (dir / "b").string() + " 2>/dev/null",
+    ASSERT_EQ(test::run_command(binary("hjarl-eval").string() + " " + args + vf + " --out " + (dir / "b").string() + " 2>/dev/null",
                   &out_b),
               0)
         << args;
@@ -276,6 +259,6 @@ TEST(EvalCommand, UmbrellaCommandMatchesTheAlias) {
         << args;
   }
   // Usage errors are reported the same way (exit 2) by both.
-  EXPECT_EQ(run(binary("hjarl").string() + " eval capture-map --out x" + vf + " 2>/dev/null"), 2);
-  EXPECT_EQ(run(binary("hjarl-eval").string() + " capture-map --out x" + vf + " 2>/dev/null"), 2);
+  EXPECT_EQ(test::run_command(binary("hjarl").string() + " eval capture-map --out x" + vf + " 2>/dev/null"), 2);
+  EXPECT_EQ(test::run_command(binary("hjarl-eval").string() + " capture-map --out x" + vf + " 2>/dev/null"), 2);
 }
