@@ -1,10 +1,13 @@
 # RARL (Pinto et al. 2017) on the one-vs-one reach-avoid game with single integrators (REFERENCE.md 1 and 4): the
 # policy drives the defender, one adversary network of the same architecture drives the attacker (its action in
 # [-1, 1]^2, scaled to the attacker's speed by ExternalDisturbance), rewarded with -r; 10 protagonist updates, then
-# 10 adversary updates, and again. PPO as the authors trained it (sig_hjarl.yaml): 64-64 tanh, lr 3e-4 (constant),
-# 2048 steps x 4 envs, minibatch 64, 15 epochs, gamma 0.99, lambda 0.95, clip 0.2, no entropy bonus, value
+# 10 adversary updates, and again. PPO as the authors trained it (sig_hjarl.yaml): 64-64 tanh, lr 3e-4,
+# 2048 steps x 4 envs, minibatch 64, 15 epochs, lambda 0.95, clip 0.2, no entropy bonus, value
 # coefficient 0.5, grad-norm 0.5, stop the update when approx KL > 1.5 x 0.01; 1e7 steps. The value functions
 # (run.value_function_dir) are not needed to train; `hjarl-eval capture-map` uses them to evaluate.
+# The PPO settings are sig_hjarl.yaml's (gamma 0.999, distance weight 0.1, annealed rate, log-std cap -2.5; its
+# header says why): methods differ only in what plays the attacker. HJARL's HJ-informed start curriculum
+# (boundary_starts) is part of the HJ guidance and stays HJARL's. The authors' settings: see sig_hjarl.yaml.
 run:
   name: sig_rarl
   seed: 1
@@ -23,6 +26,7 @@ task:
     capture_radius: 0.1
     destinations: [[0.6, 0.8, 0.1, 0.3]]
     defender_action: disk      # the HJ model's set (REFERENCE.md 1 fix)
+    distance_reward_weight: 0.1   # as sig_hjarl.yaml (the authors': 1)
     dt: 0.005
     max_steps: 2000
   disturbance:
@@ -35,12 +39,13 @@ policy:
   critic_hidden: [64, 64]
   activation: tanh
   log_std_init: 0.0
+  log_std_final: -2.5        # as sig_hjarl.yaml
   normalize_observations: false   # SB3's default (no VecNormalize): raw positions in [-1, 1]
   normalize_rewards: false
 ppo:
   learning_rate: 3.0e-4
-  anneal_lr: false           # SB3's constant rate
-  gamma: 0.99
+  anneal_lr: true            # as sig_hjarl.yaml (SB3: constant)
+  gamma: 0.999               # as sig_hjarl.yaml (SB3 / the authors: 0.99)
   gae_lambda: 0.95
   num_minibatches: 128       # minibatch 64
   update_epochs: 15
