@@ -1,10 +1,13 @@
 // Value + gradient queries of ValueInterpolator: the rollout workers' hot path.
-//   build/bin/bench_interpolation [--benchmark_filter=...]
+//   build/bin/bench_interpolation [--benchmark_filter=...]   (BM_MemoryLatency: the memory behind random queries)
 // Random states: every query misses the cache (the worst case). Trajectory: states move a fraction of
 // a cell per query, as a rollout does at 200 Hz (the common case).
 #include <benchmark/benchmark.h>
 
+#include <sys/mman.h>
+
 #include <algorithm>
+#include <cstdlib>
 #include <cmath>
 #include <random>
 #include <vector>
@@ -69,7 +72,30 @@ void BM_ValueAndGradient(benchmark::State& state) {
                  std::to_string(interp.bytes() >> 20) + " MiB");
 }
 
+// The machine's memory latency by table size: a chase of dependent loads through a random cycle over one
+// 64-byte line per entry, on 2 MiB-aligned memory advised onto huge pages like the interpolation tables. It tells
+// how much of a random-state query is the memory's, not the interpolation's.
+void BM_MemoryLatency(benchmark::State& state) {
+  const std::size_t bytes = static_cast<std::size_t>(state.range(0)) << 20, lines = bytes / 64;
+  constexpr std::size_t kHugePage = std::size_t{2} << 20;
+  auto* memory = static_cast<std::size_t*>(std::aligned_alloc(kHugePage, (bytes + kHugePage - 1) / kHugePage * kHugePage));
+  madvise(memory, bytes, MADV_HUGEPAGE);
+  std::vector<std::size_t> order(lines);
+  for (std::size_t i = 0; i < lines; ++i) order[i] = i;
+  std::shuffle(order.begin(), order.end(), std::mt19937_64(11));
+  for (std::size_t i = 0; i < lines; ++i) memory[order[i] * 8] = order[(i + 1) % lines];
+  std::size_t at = order[0];
+  for (auto _ : state) {
+    at = memory[at * 8];
+    benchmark::DoNotOptimize(at);
+  }
+  std::free(memory);
+  state.SetLabel(std::to_string(state.range(0)) + " MiB");
+}
+
 }  // namespace
+
+BENCHMARK(BM_MemoryLatency)->Arg(1)->Arg(4)->Arg(8)->Arg(16)->Arg(32)->Arg(128);
 
 // {dims, points per dim, trajectory?}: the SIG 1v1 (45^4), SIG 1v0 (100^2), Dubins 1v0 (~100^3), quadrotor (15^6).
 BENCHMARK(BM_ValueAndGradient)
