@@ -66,17 +66,8 @@ int run_reach_avoid_sig(const SigOptions& o, const std::string& command, const s
   const auto t_start = std::chrono::steady_clock::now();
   const fs::path out = o.out;
   fs::create_directories(out / "maps");
-  json e;
-  e["experiment"] = "reach-avoid-sig";
-  e["command"] = command;
-  e["git_revision"] = git_revision();
-  e["git_dirty"] = e["git_revision"] == "unknown" ? json(nullptr) : git_dirty();
-  e["started"] = utc_now();
-  e["steps"] = o.steps;
-  e["seed"] = o.seed;
+  json e = experiment_record("reach-avoid-sig", command, o.steps, o.seed, o.value_functions, o.configs);
   e["lattice_points"] = o.lattice_points;
-  e["value_functions"] = o.value_functions;
-  e["configs"] = o.configs;
   e["defender_positions"] = json::array();
   for (const auto& p : eval::kPaperDefenderPositions) e["defender_positions"].push_back({p[0], p[1]});
   e["methods"] = json::array();
@@ -258,17 +249,8 @@ int run_reach_avoid_dubins(const DubinsOptions& o, const std::string& command, c
   if (o.robots != "inprocess" && o.robots != "sim")
     throw std::invalid_argument("--robots " + o.robots + ": expected inprocess or sim");
   fs::create_directories(out / "games");
-  json e;
-  e["experiment"] = "reach-avoid-dubins";
-  e["command"] = command;
-  e["git_revision"] = git_revision();
-  e["git_dirty"] = e["git_revision"] == "unknown" ? json(nullptr) : git_dirty();
-  e["started"] = utc_now();
-  e["steps"] = o.steps;
-  e["seed"] = o.seed;
+  json e = experiment_record("reach-avoid-dubins", command, o.steps, o.seed, o.value_functions, o.configs);
   e["robots"] = o.robots;
-  e["value_functions"] = o.value_functions;
-  e["configs"] = o.configs;
   e["random_starts"] = o.random_starts;
   // "near-boundary": the starts are drawn after the 1v1 value is known (below); a file is read now, so that a bad
   // one fails before any training.

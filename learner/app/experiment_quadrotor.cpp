@@ -78,17 +78,8 @@ int run_quadrotor_experiment(const QuadrotorOptions& o, const std::string& comma
   const auto t_start = std::chrono::steady_clock::now();
   const fs::path out = o.out;
   fs::create_directories(out / "episodes");
-  json e;
-  e["experiment"] = "quadrotor";
-  e["command"] = command;
-  e["git_revision"] = git_revision();
-  e["git_dirty"] = e["git_revision"] == "unknown" ? json(nullptr) : git_dirty();
-  e["started"] = utc_now();
-  e["steps"] = o.steps;
-  e["seed"] = o.seed;
-  e["value_functions"] = o.value_functions;
+  json e = experiment_record("quadrotor", command, o.steps, o.seed, o.value_functions, o.configs);
   e["solve_config"] = o.solve_config;
-  e["configs"] = o.configs;
   e["episodes"] = o.episodes;
   e["eval_seeds"] = o.eval_seeds;
   e["first_eval_seed"] = o.first_eval_seed;

@@ -89,6 +89,36 @@ std::string method_label(const std::string& m) {
   return m;
 }
 
+json experiment_record(const std::string& experiment, const std::string& command, std::int64_t steps,
+                       std::uint64_t seed, const std::string& value_functions, const std::string& configs) {
+  json e;
+  e["experiment"] = experiment;
+  e["command"] = command;
+  e["git_revision"] = git_revision();
+  e["git_dirty"] = e["git_revision"] == "unknown" ? json(nullptr) : git_dirty();
+  e["started"] = utc_now();
+  e["steps"] = steps;
+  e["seed"] = seed;
+  e["value_functions"] = value_functions;
+  e["configs"] = configs;
+  return e;
+}
+
+namespace {
+
+// A YAML double-quoted scalar for config::Document::set (built by appending: GCC 12 warns falsely about
+// "\"" + std::string, its bug 105651).
+std::string yaml_quoted(const std::string& text) {
+  std::string q;
+  q.reserve(text.size() + 2);
+  q += '"';
+  q += text;
+  q += '"';
+  return q;
+}
+
+}  // namespace
+
 TrainedMethod train_or_reuse(const MethodRun& run, const std::atomic<bool>* stop) {
   TrainedMethod out;
   json& m = out.record;
@@ -105,10 +135,10 @@ TrainedMethod train_or_reuse(const MethodRun& run, const std::atomic<bool>* stop
   std::string effective;
   try {
     auto doc = config::load_file(run.config);
-    doc.set("run.output_dir", "\"" + run.run_dir.string() + "\"");
+    doc.set("run.output_dir", yaml_quoted(run.run_dir.string()));
     doc.set("run.total_steps", std::to_string(run.steps));
     doc.set("run.seed", std::to_string(run.seed));
-    doc.set("run.value_function_dir", "\"" + run.value_functions + "\"");
+    doc.set("run.value_function_dir", yaml_quoted(run.value_functions));
     doc.set("run.overwrite", "true");
     if (run.workers > 0) doc.set("run.workers", std::to_string(run.workers));
     config = worker::read_train_config(doc);

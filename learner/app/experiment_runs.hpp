@@ -31,6 +31,11 @@ std::vector<std::string> split(const std::string& text);
 // hjarl -> HJARL, ppo -> PPO, rarl -> RARL, rap -> RAP; others unchanged.
 std::string method_label(const std::string& method);
 
+// The head of every experiment.json: {"experiment", "command", "git_revision", "git_dirty", "started", "steps",
+// "seed", "value_functions", "configs"}.
+nlohmann::json experiment_record(const std::string& experiment, const std::string& command, std::int64_t steps,
+                                 std::uint64_t seed, const std::string& value_functions, const std::string& configs);
+
 // The stamp a finished run leaves in its folder.
 inline constexpr const char* kStampFile = "experiment_run.json";
 
