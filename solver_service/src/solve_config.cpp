@@ -14,6 +14,8 @@ nlohmann::json ValueFunctionSpec::problem_json() const {
   j["format_version"] = kValueFunctionFormatVersion;
   j["system"] = system->name();
   j["parameters"] = system->parameters();
+  // Absent at revision 1, so the files of systems whose numerics never changed keep their hashes.
+  if (const int revision = system->numerics_revision(); revision != 1) j["numerics_revision"] = revision;
   j["grid"] = grid_to_json(grid);
   j["mode"] = to_string(mode);
   j["time"] = {{"horizon", time.horizon},

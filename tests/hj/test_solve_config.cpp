@@ -20,6 +20,7 @@
 #include <gtest/gtest.h>
 
 #include "hjarl/common/config.hpp"
+#include "hjarl/common/sha256.hpp"
 #include "hjarl/hj/solver_settings.hpp"
 #include "hjarl/hj/value_function_file.hpp"
 
@@ -380,6 +381,28 @@ value_functions:
   const auto q = parse(quad);
   EXPECT_NE(q.value_functions[0].problem_hash(), q.value_functions[1].problem_hash());
   EXPECT_EQ(parse(quad).value_functions[1].problem_hash(), q.value_functions[1].problem_hash());
+}
+
+// A system's numerics_revision enters the hash only when it is not 1: the quadrotor's (2, its Lipschitz
+// dissipation bound) makes files solved before it be solved again; every other system's files keep their hashes.
+TEST(ProblemHash, NumericsRevisionInvalidatesOnlyTheRevisedSystem) {
+  // kTiny's hash before numerics_revision existed (hjarl 9864dad): a change to it re-solves every user's files.
+  EXPECT_EQ(parse(kTiny).value_functions[0].problem_hash(),
+            "d2d4ff875b39aee09d9e4f1bcfd9851fb79671cc95d734b8b76aa2b29bad6bb7");
+  EXPECT_FALSE(parse(kTiny).value_functions[0].problem_json().contains("numerics_revision"));
+  const auto q = parse(R"(
+value_functions:
+  - name: q
+    system: quadrotor_6d
+    levels: [0.5]
+    grid: {lo: [-1,-1,-1,-3,-3,-3], hi: [1,1,1,3,3,3], points: [5,5,5,5,5,5]}
+    mode: max_over_time
+    time: {horizon: 0.5}
+)");
+  auto json = q.value_functions[0].problem_json();
+  EXPECT_EQ(json.at("numerics_revision"), 2);
+  json.erase("numerics_revision");
+  EXPECT_NE(canonical_json_hash(json), q.value_functions[0].problem_hash());
 }
 
 // ------------------------------------------------------------------------------------------------ solving

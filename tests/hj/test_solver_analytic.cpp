@@ -6,7 +6,8 @@
 //   2. Double integrator: the zero-crossing time of a BRT against the exact minimum time to the target ball.
 //   3. SIG 1v1 reach-avoid game: the sign of V against the Apollonius-circle solution.
 //   4. Periodic dimensions: closed form on a cylinder, mirror symmetry across the seam, whole-cell shifts.
-//   5. The Lax-Friedrichs dissipation bounds of every registered system dominate |dH/dp_i|.
+//   5. The Lax-Friedrichs dissipation bounds of every registered system dominate |dH/dp_i|; a bound at that
+//      Lipschitz constant (below every velocity) solves a contested channel to its closed form.
 //   6. Time integration (rk1/rk2/rk3), the convergence_tolerance stop, and the converged reach-avoid value
 //      max(-r, g) of isotropic motion around a disc obstacle (inside the grid, and touching its edge).
 //
@@ -824,11 +825,15 @@ void check_dissipation(const S& sys, const std::string& label, StateSampler&& dr
     for (int i = 0; i < N; ++i) p[i] = static_cast<float>(scale * normal(rng));
     if (trial % 5 == 0) p[trial / 5 % N] = 0.0f;
     dissipation_bounds(sys, x, alpha);
+    // H's float rounding scales with the terms it sums, which the velocity bound measures: a tighter closed form
+    // (the quadrotor's cancelling torques) does not make those terms smaller.
+    float velocity_bound[N];
+    generic_dissipation_bounds(sys, x, velocity_bound);
     double pnorm = 0.0, size = 0.0;
     for (int i = 0; i < N; ++i) {
       ASSERT_TRUE(std::isfinite(alpha[i]) && alpha[i] >= 0.0f) << label << " alpha_" << i;
       pnorm += double(p[i]) * p[i];
-      size += double(alpha[i]) * std::fabs(p[i]);
+      size += double(velocity_bound[i]) * std::fabs(p[i]);
     }
     pnorm = std::sqrt(pnorm);
     for (int i = 0; i < N; ++i) {
@@ -842,7 +847,7 @@ void check_dissipation(const S& sys, const std::string& label, StateSampler&& dr
         const double step = double(pp[i]) - double(pm[i]);  // the step actually taken in float
         const double hp = hamiltonian(sys, x, pp), hm = hamiltonian(sys, x, pm);
         const double slope = (hp - hm) / step;
-        const double magnitude = size + alpha[i] * h + std::max(std::fabs(hp), std::fabs(hm));
+        const double magnitude = size + velocity_bound[i] * h + std::max(std::fabs(hp), std::fabs(hm));
         const double tol = 1e-6 * alpha[i] + 32 * 6e-8 * magnitude / step + 1e-9;
         EXPECT_LE(std::fabs(slope), alpha[i] + tol)
             << label << ": dH/dp_" << i << " = " << slope << " > alpha = " << alpha[i] << " (trial " << trial
@@ -850,14 +855,16 @@ void check_dissipation(const S& sys, const std::string& label, StateSampler&& dr
         if (alpha[i] > 0 && tol < 1e-3 * alpha[i]) worst_ratio = std::max(worst_ratio, std::fabs(slope) / alpha[i]);
       }
     }
-    // The closed forms, when a system has them, agree with the generic ones (the inner loop's speed-ups).
+    // The closed forms, when a system has them: the same Hamiltonian as the generic form (the inner loop's
+    // speed-up), and dissipation bounds never looser than the generic velocity bound (tighter ones, such as the
+    // quadrotor's, are held to |dH/dp_i| above).
     if constexpr (HasClosedFormHamiltonian<S>) {
       EXPECT_NEAR(sys.hamiltonian(x, p), generic_hamiltonian(sys, x, p), 1e-5 * (1.0 + size)) << label;
     }
     if constexpr (HasClosedFormDissipation<S>) {
       float generic[N];
       generic_dissipation_bounds(sys, x, generic);
-      for (int i = 0; i < N; ++i) EXPECT_NEAR(alpha[i], generic[i], 1e-6 * (1.0 + generic[i])) << label;
+      for (int i = 0; i < N; ++i) EXPECT_LE(alpha[i], generic[i] + 1e-6 * (1.0 + generic[i])) << label;
     }
   }
   record("dissipation_" + label + "_max_slope_over_alpha", worst_ratio);
@@ -884,11 +891,15 @@ TEST(SolverAnalytic, DissipationBoundsDominateHamiltonianSlope) {
   check_dissipation(Dubins1v0(dub), "dubins_1v0", uniform_state<3>({-1, -1, -kPi}, {1, 1, kPi}));
   check_dissipation(Dubins1v1(dub), "dubins_1v1",
                     uniform_state<6>({-1, -1, -kPi, -1, -1, -kPi}, {1, 1, kPi, 1, 1, kPi}));
-  for (const double level : {0.0, 0.3}) {
+  // Levels below, at and above 1, where the control's and the disturbance's torques cancel exactly.
+  for (const double level : {0.0, 0.3, 1.0, 1.7}) {
     QuadrotorParams q;
     q.level = level;
-    check_dissipation(Quadrotor6d(q), "quadrotor_6d_level" + std::to_string(level).substr(0, 3),
+    const std::string at = "_level" + std::to_string(level).substr(0, 3);
+    check_dissipation(Quadrotor6d(q), "quadrotor_6d" + at,
                       uniform_state<6>({-1.2, -1.2, -kPi, -20, -20, -20}, {1.2, 1.2, kPi, 20, 20, 20}));
+    check_dissipation(Quadrotor5d(q), "quadrotor_5d" + at,
+                      uniform_state<5>({-1.2, -1.2, -20, -20, -20}, {1.2, 1.2, 20, 20, 20}));
   }
   check_dissipation(Air3d(Air3dParams{}), "air3d", uniform_state<3>({-20, -20, 0}, {20, 20, 2 * kPi}));
   check_dissipation(Plane4d(Plane4dParams{}), "plane4d", uniform_state<4>({-10, -10, 0, 6}, {10, 10, 2 * kPi, 12}));
@@ -896,6 +907,87 @@ TEST(SolverAnalytic, DissipationBoundsDominateHamiltonianSlope) {
   check_dissipation(Isotropic<3>(1.3, 0.3), "isotropic_3d", uniform_state<3>({-1, -1, -1}, {1, 1, 1}));
   check_dissipation(DoubleIntegrator(1.0, 0.05), "double_integrator", uniform_state<2>({-3, -3}, {3, 3}));
   check_dissipation(DoubleIntegrator(2.5, 0.05), "double_integrator_umax2.5", uniform_state<2>({-3, -3}, {3, 3}));
+}
+
+// A control and a disturbance pushing the same channel, as the quadrotor's torques do: x' = u + d, |u_i| <= a,
+// |d_i| <= b < a (boxes, the control reaching a ball around c). Each coordinate moves at net speed a - b, so
+//   V(x, t) = | (max(|x_i - c_i| - (a - b) t, 0))_i | - r.
+// H = (b - a) sum_i |p_i| has Lipschitz constant a - b per dimension: the Lax-Friedrichs bound the quadrotor's
+// closed form uses. Solved with it and with the velocity bound a + b, both must match the closed form; the
+// Lipschitz bound takes (a + b) / (a - b) times fewer steps and smears less.
+template <bool kLipschitzBound>
+struct ContestedChannel {
+  static constexpr int kStateDim = 2, kControlDim = 2, kDisturbanceDim = 2;
+  InputSet<2> control_set = InputSet<2>::symmetric_box({1.0f, 1.0f});
+  InputSet<2> disturbance_set = InputSet<2>::symmetric_box({0.6f, 0.6f});
+  Objective control_objective = Objective::minimize;
+  std::array<double, 2> center{0.07, -0.04};
+  double radius = 0.3;
+
+  HJARL_INLINE void dynamics(const float*, float* f, float* G, float* D) const {
+    for (int i = 0; i < 2; ++i) {
+      f[i] = 0.0f;
+      for (int j = 0; j < 2; ++j) G[i * 2 + j] = D[i * 2 + j] = i == j ? 1.0f : 0.0f;
+    }
+  }
+  double target(const double* x) const { return std::hypot(x[0] - center[0], x[1] - center[1]) - radius; }
+  void dissipation_bounds(const float*, float* alpha) const
+    requires kLipschitzBound
+  {
+    for (int i = 0; i < 2; ++i) alpha[i] = std::fabs(control_set.hi[i] - disturbance_set.hi[i]);
+  }
+};
+
+TEST(SolverAnalytic, LipschitzDissipationOfAContestedChannelMatchesTheClosedForm) {
+  constexpr double a = 1.0, b = 0.6, tau = 0.5;
+  const Grid grid = box_grid(2, -1.0, 1.0, 81);
+  const double dx = grid.spacing(0);
+  auto solve_with = [&](const auto& sys) {
+    ReachabilityProblem p;
+    p.mode = ProblemMode::brt;
+    p.target = sample(grid, [&](const double* x) { return sys.target(x); });
+    return solve(grid, sys, p, scheme(SpatialScheme::eno2, TimeIntegrator::rk2), horizon(tau));
+  };
+  const ContestedChannel<true> tight;
+  const ContestedChannel<false> loose;
+  const auto r_tight = solve_with(tight), r_loose = solve_with(loose);
+  struct Errors {
+    double max = 0.0, mean = 0.0;
+  };
+  // Nodes two cells beyond every kink line |x_i - c_i| = (a - b) tau and beyond the ball's offset corners.
+  auto errors = [&](const std::vector<float>& v) {
+    Errors e;
+    std::int64_t n = 0;
+    double x[2];
+    for (Index k = 0; k < grid.size(); ++k) {
+      grid.state(k, x);
+      double beyond[2], squared = 0.0;
+      for (int i = 0; i < 2; ++i) {
+        const double off = std::fabs(x[i] - tight.center[i]) - (a - b) * tau;
+        beyond[i] = std::fabs(off);
+        squared += std::max(off, 0.0) * std::max(off, 0.0);
+      }
+      if (std::min(beyond[0], beyond[1]) < 2.0 * dx) continue;
+      const double err = std::fabs(v[k] - (std::sqrt(squared) - tight.radius));
+      e.max = std::max(e.max, err);
+      e.mean += err;
+      ++n;
+    }
+    EXPECT_GT(n, grid.size() / 2);
+    e.mean /= static_cast<double>(n);
+    return e;
+  };
+  const Errors e_tight = errors(r_tight.values), e_loose = errors(r_loose.values);
+  record("contested_lipschitz_max_error_cells", e_tight.max / dx);
+  record("contested_lipschitz_mean_error_cells", e_tight.mean / dx);
+  record("contested_velocity_bound_max_error_cells", e_loose.max / dx);
+  record("contested_velocity_bound_mean_error_cells", e_loose.mean / dx);
+  EXPECT_LT(e_tight.max, 1.5 * dx);
+  EXPECT_LT(e_loose.max, 1.5 * dx);
+  EXPECT_LT(e_tight.mean, e_loose.mean);
+  // CFL steps: cfl / sum_i alpha_i / dx = 0.75 dx / (2 (a - b)) against 0.75 dx / (2 (a + b)).
+  EXPECT_EQ(r_tight.steps, static_cast<std::int64_t>(std::ceil(tau / (0.75 * dx / (2 * (a - b))) - 1e-9)));
+  EXPECT_EQ(r_loose.steps, static_cast<std::int64_t>(std::ceil(tau / (0.75 * dx / (2 * (a + b))) - 1e-9)));
 }
 
 TEST(SolverAnalytic, RegistryBuildsTheSameHamiltoniansWithDefaults) {

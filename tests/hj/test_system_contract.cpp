@@ -555,8 +555,8 @@ TYPED_TEST(SystemContract, HamiltonianIsTheBruteForceGameValueAndOptimalInputsAr
   }
 }
 
-// (d) dissipation bounds dominate |f_i(x, u, d)| over the sampled inputs (and the generic bound is tight);
-// a closed form equals the generic form.
+// (d) the generic dissipation bound dominates |f_i(x, u, d)| over the sampled inputs and is tight; a closed form
+// is never looser than it (a tighter one must still bound |dH/dp_i|: check_dissipation in test_solver_analytic).
 TYPED_TEST(SystemContract, DissipationBoundsDominateEveryVelocity) {
   using S = typename TypeParam::S;
   constexpr int N = S::kStateDim, M = S::kControlDim, K = S::kDisturbanceDim;
@@ -575,7 +575,7 @@ TYPED_TEST(SystemContract, DissipationBoundsDominateEveryVelocity) {
     generic_dissipation_bounds(sys, x, alpha_generic);
     if constexpr (HasClosedFormDissipation<S>) {
       for (int i = 0; i < N; ++i) {
-        EXPECT_NEAR(alpha[i], alpha_generic[i], 1e-6 * (1 + alpha_generic[i])) << "dim " << i;
+        EXPECT_LE(alpha[i], alpha_generic[i] + 1e-6 * (1 + alpha_generic[i])) << "dim " << i;
       }
     }
     double max_abs[N] = {};
@@ -589,7 +589,7 @@ TYPED_TEST(SystemContract, DissipationBoundsDominateEveryVelocity) {
     evaluate_terms(sys, x, t);
     for (int i = 0; i < N; ++i) {
       const double tol = 1e-5 * (1.0 + alpha_generic[i]);
-      EXPECT_GE(alpha[i] + tol, max_abs[i]) << "dim " << i << ": bound below a sampled |f_i|";
+      EXPECT_GE(alpha_generic[i] + tol, max_abs[i]) << "dim " << i << ": bound below a sampled |f_i|";
       double gap = 0;
       if constexpr (M > 0) gap += sampling_gap<M>(sys.control_set, U, &t.G[i * M]);
       if constexpr (K > 0) gap += sampling_gap<K>(sys.disturbance_set, D, &t.D[i * K]);
@@ -849,7 +849,7 @@ TEST(Quadrotor, ReducedModelIsTheFullModelWithoutYaw) {
       }
       SCOPED_TRACE("x = " + show(x6, 6) + ", p = " + show(p6, 6));
       float alpha6[6], alpha5[5];
-      generic_dissipation_bounds(full, x6, alpha6);
+      dissipation_bounds(full, x6, alpha6);
       dissipation_bounds(reduced, x5, alpha5);
       double scale = 1.0;
       for (int i = 0; i < 6; ++i) scale += std::fabs(p6[i]) * alpha6[i];

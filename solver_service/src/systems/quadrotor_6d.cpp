@@ -28,6 +28,8 @@ class Quadrotor6dModel final : public SystemModel {
     full_.optimal_disturbance(x, p, d);
   }
   float hamiltonian(const float* x, const float* p) const override { return full_.hamiltonian(x, p); }
+  // 2: the rates' dissipation bound is the Hamiltonian's Lipschitz constant |dmax - umax| / I, not umax + dmax.
+  int numerics_revision() const override { return 2; }
   void dynamics(const float* x, const float* u, const float* d, float* xdot) const override {
     full_.dynamics(x, u, d, xdot);
   }

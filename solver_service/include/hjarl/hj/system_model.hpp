@@ -39,6 +39,9 @@ class SystemModel {
   virtual void optimal_disturbance(const float* x, const float* p, float* d) const = 0;
   virtual float hamiltonian(const float* x, const float* p) const = 0;
   virtual void dynamics(const float* x, const float* u, const float* d, float* xdot) const = 0;
+  // Bumped when a system's numerics change the values it solves to with unchanged parameters (its closed-form
+  // dissipation bounds, say): value functions of an older revision are then solved again, not reused.
+  virtual int numerics_revision() const { return 1; }
   virtual SolveResult solve(const Grid& grid, const ReachabilityProblem& problem, const SolverSettings& settings,
                             const TimeSettings& time,
                             const std::function<void(const SolveProgress&)>& progress) const = 0;

@@ -74,6 +74,19 @@ struct Quadrotor6d {
   double target(const double* x) const {
     return x[0] * x[0] + x[1] * x[1] + x[3] * x[3] + x[4] * x[4] + x[5] * x[5];
   }
+
+  // The Lax-Friedrichs bound need only dominate |dH/dp_i| (the Hamiltonian's Lipschitz constant), not every
+  // velocity: the control and the disturbance push the same torque channel, so on rate i they net out to
+  //   H = p . f(x) + sum_i (dmax_i - umax_i) / I_i |p_rate_i|,  dH/dp_rate_i = f_i + (dmax_i - umax_i) / I_i sign(p_i),
+  // and alpha_rate_i = |f_i| + |dmax_i - umax_i| / I_i. The velocity bound |f_i| + (umax_i + dmax_i) / I_i smears
+  // more and sets a CFL step (1 + level) / |1 - level| times shorter: at level 1 the torques cancel exactly.
+  HJARL_INLINE void dissipation_bounds(const float* x, float* alpha) const {
+    float f[6];
+    drift(x, f);
+    for (int i = 0; i < 3; ++i) alpha[i] = std::fabs(f[i]);
+    for (int i = 0; i < 3; ++i)
+      alpha[3 + i] = std::fabs(f[3 + i]) + std::fabs(disturbance_set.hi[i] - control_set.hi[i]) * inverse_inertia(i);
+  }
 };
 
 // The same model without the yaw angle: psi appears in no equation but its own and not in l, so the
@@ -107,8 +120,8 @@ struct Quadrotor5d {
   }
   double target(const double* x) const { return x[0] * x[0] + x[1] * x[1] + x[2] * x[2] + x[3] * x[3] + x[4] * x[4]; }
 
-  // Closed forms (the input Jacobians are constant and diagonal on the rates):
-  //   H = p . f(x) + sum_i (dmax_i - umax_i) / I_i |p_rate_i|,  alpha_rate_i = |f_i| + (umax_i + dmax_i) / I_i.
+  // Closed forms (the input Jacobians are constant and diagonal on the rates), those of the full model:
+  //   H = p . f(x) + sum_i (dmax_i - umax_i) / I_i |p_rate_i|,  alpha_rate_i = |f_i| + |dmax_i - umax_i| / I_i.
   HJARL_INLINE float hamiltonian(const float* x, const float* p) const {
     float f[5];
     drift(x, f);
@@ -119,12 +132,14 @@ struct Quadrotor5d {
     return h;
   }
   HJARL_INLINE void dissipation_bounds(const float* x, float* alpha) const {
-    float f[5];
-    drift(x, f);
-    alpha[0] = std::fabs(f[0]);
-    alpha[1] = std::fabs(f[1]);
-    for (int i = 0; i < 3; ++i)
-      alpha[2 + i] = std::fabs(f[2 + i]) + (control_set.hi[i] + disturbance_set.hi[i]) * full.inverse_inertia(i);
+    const float x6[6] = {x[0], x[1], 0.0f, x[2], x[3], x[4]};
+    float alpha6[6];
+    full.dissipation_bounds(x6, alpha6);
+    alpha[0] = alpha6[0];
+    alpha[1] = alpha6[1];
+    alpha[2] = alpha6[3];
+    alpha[3] = alpha6[4];
+    alpha[4] = alpha6[5];
   }
 };
 
