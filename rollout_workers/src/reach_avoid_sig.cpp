@@ -59,6 +59,7 @@ ReachAvoidSigConfig read_reach_avoid_sig_config(const config::Node& node) {
   c.distance_reward_weight = node.get_in_range("distance_reward_weight", 0.0, 1e6, c.distance_reward_weight);
   c.distance_potential = node.get_enum("distance_reward", {"penalty", "potential"}, "penalty") == "potential";
   c.shaping_gamma = node.get_in_range("shaping_gamma", 0.0, 1.0, c.shaping_gamma);
+  c.relative_observation = node.get_enum("observation", {"positions", "relative"}, "positions") == "relative";
   if (const auto b = node.optional_child("boundary_starts")) {
     auto& s = c.boundary_starts;
     s.fraction = b->get_in_range("fraction", 0.0, 1.0, s.fraction);
@@ -70,6 +71,30 @@ ReachAvoidSigConfig read_reach_avoid_sig_config(const config::Node& node) {
     b->finish();
   }
   return c;
+}
+
+int sig_observation_dim(const ReachAvoidSigConfig& config) {
+  return config.relative_observation ? 7 + 6 * static_cast<int>(config.destinations.size()) : 4;
+}
+
+void sig_observation(const ReachAvoidSigConfig& config, std::span<const double> state, std::span<float> observation) {
+  detail::check_size(kName, "state", state, 4);
+  detail::check_size(kName, "observation", observation, sig_observation_dim(config));
+  const double xA = state[0], yA = state[1], xD = state[2], yD = state[3];
+  for (int i = 0; i < 4; ++i) observation[static_cast<std::size_t>(i)] = static_cast<float>(state[static_cast<std::size_t>(i)]);
+  if (!config.relative_observation) return;
+  std::size_t k = 4;
+  const auto relative = [&](double x, double y, double cx, double cy) {
+    observation[k++] = static_cast<float>(x - cx);
+    observation[k++] = static_cast<float>(y - cy);
+    observation[k++] = static_cast<float>(std::hypot(x - cx, y - cy));
+  };
+  relative(xA, yA, xD, yD);
+  for (const auto& r : config.destinations) {
+    const double cx = 0.5 * (r.x_min + r.x_max), cy = 0.5 * (r.y_min + r.y_max);
+    relative(xA, yA, cx, cy);
+    relative(xD, yD, cx, cy);
+  }
 }
 
 ReachAvoidSig::ReachAvoidSig(const ReachAvoidSigConfig& config) : config_(config) {
@@ -88,19 +113,45 @@ ReachAvoidSig::ReachAvoidSig(const ReachAvoidSigConfig& config) : config_(config
                                 "boundary_starts.max_draws >= 1");
   const double m = config.map_half_width;
   spec_.name = kName;
-  spec_.observation = box({"xA", "yA", "xD", "yD"}, -m, m);
+  const BoxSpec positions = box({"xA", "yA", "xD", "yD"}, -m, m);
+  spec_.observation = positions;
+  if (config.relative_observation) {
+    // Bounds of the differences of two points on the map (or of a point and a centre c), and of their norms.
+    auto& o = spec_.observation;
+    const auto add = [&o](std::string name, double lo, double hi) {
+      o.names.push_back(std::move(name));
+      o.low.push_back(lo);
+      o.high.push_back(hi);
+    };
+    const auto relative = [&add, m](const std::string& suffix, double cx, double cy) {
+      add("dx_" + suffix, -m - cx, m - cx);
+      add("dy_" + suffix, -m - cy, m - cy);
+      add("d_" + suffix, 0.0, std::hypot(m + std::fabs(cx), m + std::fabs(cy)));
+    };
+    add("dx_AD", -2 * m, 2 * m);
+    add("dy_AD", -2 * m, 2 * m);
+    add("d_AD", 0.0, 2 * std::sqrt(2.0) * m);
+    for (std::size_t k = 0; k < config.destinations.size(); ++k) {
+      const auto& r = config.destinations[k];
+      const double cx = 0.5 * (r.x_min + r.x_max), cy = 0.5 * (r.y_min + r.y_max);
+      relative("A" + std::to_string(k), cx, cy);
+      relative("D" + std::to_string(k), cx, cy);
+    }
+  }
   spec_.action = box({"vx_D", "vy_D"}, -1.0, 1.0);
   spec_.max_steps = config.max_steps;
   spec_.control_dt = config.dt;
   spec_.adversary.task = kName;
-  spec_.adversary.state = spec_.observation;
+  spec_.adversary.state = positions;
   spec_.adversary.disturbance = box({"vx_A", "vy_A"}, -config.attacker_speed, config.attacker_speed);
   spec_.adversary.disturbance_in_ball = true;
   spec_.adversary.observation_dim = 4;
 }
 
-void ReachAvoidSig::observe(std::span<float> observation) const {
-  for (int i = 0; i < 4; ++i) observation[i] = static_cast<float>(state_[i]);
+void ReachAvoidSig::observe(std::span<float> observation) const { sig_observation(config_, state_, observation); }
+
+void ReachAvoidSig::observe_state() {
+  for (int i = 0; i < 4; ++i) observation_[static_cast<std::size_t>(i)] = static_cast<float>(state_[static_cast<std::size_t>(i)]);
 }
 
 void ReachAvoidSig::set_start_value_function(hj::ValueFunctionSource* vf) {
@@ -146,7 +197,7 @@ void ReachAvoidSig::draw_boundary_start(RandomStream& rng) {
 }
 
 void ReachAvoidSig::reset(RandomStream& rng, std::span<float> observation) {
-  detail::check_size(kName, "observation", observation, 4);
+  detail::check_size(kName, "observation", observation, spec_.observation.dim());
   // The uniform start consumes the stream exactly as without the curriculum when fraction is 0.
   if (config_.boundary_starts.enabled()) {
     if (!start_vf_)
@@ -163,22 +214,22 @@ void ReachAvoidSig::reset(RandomStream& rng, std::span<float> observation) {
   done_ = false;
   attacker_velocity_ = {0.0, 0.0};
   observe(observation);
-  observe(observation_);
+  observe_state();
   if (disturbance_) disturbance_->reset(rng);
 }
 
 void ReachAvoidSig::set_state(std::span<const double> state, std::span<float> observation) {
   detail::check_finite_state(kName, state, 4);
-  detail::check_size(kName, "observation", observation, 4);
+  detail::check_size(kName, "observation", observation, spec_.observation.dim());
   for (int i = 0; i < 4; ++i) state_[i] = state[i];
   observe(observation);
-  observe(observation_);
+  observe_state();
 }
 
 StepResult ReachAvoidSig::step(std::span<const float> action, std::span<float> observation) {
   detail::check_running(kName, done_);
   detail::check_size(kName, "action", action, 2);
-  detail::check_size(kName, "observation", observation, 4);
+  detail::check_size(kName, "observation", observation, spec_.observation.dim());
   double ax = action[0], ay = action[1];
   if (config_.defender_box) {
     ax = detail::clip(ax, -1.0, 1.0);
@@ -231,7 +282,7 @@ StepResult ReachAvoidSig::step(std::span<const float> action, std::span<float> o
   r.info.disturbance_level = disturbance_ ? disturbance_->level() : NAN;
   done_ = r.terminated || r.truncated;
   observe(observation);
-  observe(observation_);
+  observe_state();
   return r;
 }
 

@@ -310,3 +310,99 @@ TEST(SigGame, CircleActionsRunAtFullSpeedAlongTheActionsDirection) {
 
 }  // namespace
 }  // namespace hjarl::sim
+
+namespace hjarl::sim {
+namespace {
+
+// Records what the adversary is shown and stands still.
+class RecordingAttacker final : public DisturbanceSource {
+ public:
+  const std::string& name() const override { return name_; }
+  void bind(const DisturbanceSpec& spec) override { observation_dim = spec.observation_dim; }
+  void reset(RandomStream&) override {}
+  void disturbance(const DisturbanceQuery& q, std::span<double> d) override {
+    seen.assign(q.observation.begin(), q.observation.end());
+    d[0] = d[1] = 0.0;
+  }
+  int observation_dim = -1;
+  std::vector<float> seen;
+
+ private:
+  std::string name_ = "recording";
+};
+
+TEST(SigObservation, RelativeAppendsTheHandComputedGeometry) {
+  const auto t = read_task_config(
+      config::load_string("task: {name: reach_avoid_sig, env: {observation: relative}}", "test").root().child("task"));
+  const auto& c = std::get<ReachAvoidSigConfig>(t.env);
+  ASSERT_TRUE(c.relative_observation);
+  ReachAvoidSig env(c);
+  ASSERT_EQ(env.spec().observation.dim(), 13);
+  EXPECT_EQ(env.spec().observation.names,
+            (std::vector<std::string>{"xA", "yA", "xD", "yD", "dx_AD", "dy_AD", "d_AD", "dx_A0", "dy_A0", "d_A0", "dx_D0",
+                                      "dy_D0", "d_D0"}));
+  RecordingAttacker attacker;
+  env.set_disturbance(&attacker);
+  EXPECT_EQ(attacker.observation_dim, 4);
+  RandomStream rng(3);
+  std::vector<float> obs(13);
+  env.reset(rng, obs);
+  // Attacker (0.2, -0.4), defender (-0.5, 0.3); the destination [0.6, 0.8] x [0.1, 0.3] has its centre at (0.7, 0.2).
+  env.set_state(std::vector<double>{0.2, -0.4, -0.5, 0.3}, obs);
+  const std::vector<double> expected{0.2,  -0.4, -0.5, 0.3,  0.7,  -0.7, 0.98994949366, -0.5,
+                                     -0.6, 0.78102496759, -1.2, 0.1, 1.20415945788};
+  for (int i = 0; i < 13; ++i) EXPECT_NEAR(obs[i], expected[i], 1e-6) << env.spec().observation.names[i];
+  // One step at (0.6, 0.8) (on the unit disk): the defender moves 1.5 x 0.005 x (0.6, 0.8) = (0.0045, 0.006) to
+  // (-0.4955, 0.306); the attacker stands.
+  const float a[2] = {0.6f, 0.8f};
+  env.step(a, obs);
+  const std::vector<double> after{0.2,  -0.4, -0.4955, 0.306, 0.6955, -0.706, std::sqrt(0.6955 * 0.6955 + 0.706 * 0.706),
+                                  -0.5, -0.6, 0.78102496759, -1.1955, 0.106, std::sqrt(1.1955 * 1.1955 + 0.106 * 0.106)};
+  for (int i = 0; i < 13; ++i) EXPECT_NEAR(obs[i], after[i], 1e-6) << env.spec().observation.names[i];
+  // The adversary still reads the state (xA, yA, xD, yD) of the step it acts in.
+  EXPECT_EQ(attacker.seen, (std::vector<float>{0.2f, -0.4f, -0.5f, 0.3f}));
+  // The free function the evaluation uses (critic maps) agrees with the environment.
+  std::vector<float> direct(13);
+  sig_observation(c, env.state(), direct);
+  EXPECT_EQ(direct, obs);
+  // Every entry lies in the observation box.
+  for (int i = 0; i < 13; ++i) {
+    EXPECT_GE(obs[i], env.spec().observation.low[i]);
+    EXPECT_LE(obs[i], env.spec().observation.high[i]);
+  }
+}
+
+TEST(SigObservation, OneBlockPerDestinationAndPositionsByDefault) {
+  ReachAvoidSigConfig c;
+  EXPECT_FALSE(c.relative_observation);
+  EXPECT_EQ(sig_observation_dim(c), 4);
+  EXPECT_EQ(ReachAvoidSig(c).spec().observation.names, (std::vector<std::string>{"xA", "yA", "xD", "yD"}));
+  c.relative_observation = true;
+  c.destinations = {{0.6, 0.8, 0.1, 0.3}, {-0.8, -0.4, 0.5, 0.9}};  // the second centred at (-0.6, 0.7)
+  ASSERT_EQ(sig_observation_dim(c), 19);
+  ReachAvoidSig env(c);
+  EXPECT_EQ(env.spec().observation.names[13], "dx_A1");
+  EXPECT_EQ(env.spec().observation.names[18], "d_D1");
+  std::vector<float> obs(19);
+  sig_observation(c, std::vector<double>{0.0, 0.0, 0.3, -0.1}, obs);
+  const std::vector<double> second{0.6, -0.7, std::sqrt(0.85), 0.9, -0.8, std::sqrt(1.45)};
+  for (int i = 0; i < 6; ++i) EXPECT_NEAR(obs[13 + i], second[i], 1e-6) << i;
+  std::vector<float> wrong(13);
+  EXPECT_THROW(sig_observation(c, std::vector<double>{0.0, 0.0, 0.3, -0.1}, wrong), std::invalid_argument);
+  RandomStream rng(1);
+  EXPECT_THROW(env.reset(rng, wrong), std::invalid_argument);
+}
+
+TEST(SigObservation, UnknownObservationIsAnErrorNamingTheKey) {
+  try {
+    read_task_config(
+        config::load_string("task: {name: reach_avoid_sig, env: {observation: relativ}}", "test").root().child("task"));
+    FAIL() << "no error";
+  } catch (const config::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("task.env.observation"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("relative"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace hjarl::sim

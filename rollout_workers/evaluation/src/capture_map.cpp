@@ -74,7 +74,7 @@ CaptureMapResult capture_map(Defender& defender, sim::DisturbanceSource& attacke
   sim::ReachAvoidSig env(env_config);
   env.set_disturbance(&attacker);
   sim::RandomStream rng(1);  // only for reset(); every start is then set explicitly
-  std::vector<float> obs(4), action(2);
+  std::vector<float> obs(static_cast<std::size_t>(env.spec().observation.dim())), action(2);
   const auto total = static_cast<std::int64_t>(lat.points) * lat.points;
   out.games.reserve(static_cast<std::size_t>(total));
   std::vector<double> starts;

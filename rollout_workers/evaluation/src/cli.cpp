@@ -110,6 +110,19 @@ std::unique_ptr<eval::ExportedPolicy> load_policy(const std::string& dir, const 
   return p;
 }
 
+// A SIG policy must read the observation of --task's game (observation: positions | relative).
+std::unique_ptr<eval::ExportedPolicy> load_sig_policy(const std::string& dir, const sim::ReachAvoidSigConfig& env,
+                                                      const std::string& task_path) {
+  auto p = load_policy(dir, "reach_avoid_sig");
+  const int expected = sim::sig_observation_dim(env);
+  if (p->model().obs_dim() != expected) {
+    throw UsageError("--policy " + dir + ": the policy reads " + std::to_string(p->model().obs_dim()) +
+                     " observations, the game of " + (task_path.empty() ? std::string("the defaults") : "--task " + task_path) +
+                     " gives " + std::to_string(expected) + " (pass the --task whose env.observation it was trained with)");
+  }
+  return p;
+}
+
 struct Common {
   std::string policy_dir, value_function_dir = "results/value_functions", out, task_path;
   std::string defender_text = "0.5,0";
@@ -132,7 +145,7 @@ int run_capture_map(const Common& c, bool hj_defender, bool standing, const std:
   std::unique_ptr<eval::Defender> defender;
   if (hj_defender) defender = std::make_unique<eval::HjDefender>(*vf_1v1);
   else if (standing) defender = std::make_unique<eval::StandingDefender>();
-  else defender = load_policy(c.policy_dir, "reach_avoid_sig");
+  else defender = load_sig_policy(c.policy_dir, task.env, c.task_path);
   std::shared_ptr<hj::ValueFunctionSource> attacker_1v1, attacker_1v0;
   std::unique_ptr<sim::DisturbanceSource> attacker;
   if (attacker_name == "hj") {
@@ -189,6 +202,7 @@ int run_critic_map(const Common& c, bool hj_critic, int lattice_points) {
   auto vf_1v1 = resolver(task.vf_1v1);
   eval::CriticMapConfig cfg;
   cfg.defender = {pos[0], pos[1]};
+  cfg.env = task.env;
   if (lattice_points > 0) {
     if (lattice_points < 2) throw UsageError("--lattice-points must be >= 2");
     cfg.lattice.points = lattice_points;
@@ -202,13 +216,13 @@ int run_critic_map(const Common& c, bool hj_critic, int lattice_points) {
     reference = resolver(task.vf_1v1);
     cfg.critic_name = "V_1v1 (HJ reference)";
     critic = [&](std::span<const float> o) {
-      const std::vector<double> s(o.begin(), o.end());
+      const std::vector<double> s(o.begin(), o.begin() + 4);  // the state: the observation's first 4 entries
       hj::ValueQueryResult r;
       reference->query(s, {}, r);
       return static_cast<double>(r.values[0]);
     };
   } else {
-    policy = load_policy(c.policy_dir, "reach_avoid_sig");
+    policy = load_sig_policy(c.policy_dir, task.env, c.task_path);
     cfg.critic_name = policy->name();
     critic = [&](std::span<const float> o) { return policy->value(o); };
   }

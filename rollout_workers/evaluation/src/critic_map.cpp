@@ -19,14 +19,14 @@ CriticMapResult critic_map(const CriticFunction& critic, hj::ValueFunctionSource
   const auto n = static_cast<std::size_t>(lat.points) * static_cast<std::size_t>(lat.points);
   std::vector<double> states;
   states.reserve(4 * n);
-  std::array<float, 4> obs{};
+  std::vector<float> obs(static_cast<std::size_t>(sim::sig_observation_dim(config.env)));
   out.critic.reserve(n);
   for (int j = 0; j < lat.points; ++j) {
     for (int i = 0; i < lat.points; ++i) {
       const std::array<double, 4> s{lat.at(i), lat.at(j), config.defender[0], config.defender[1]};
       states.insert(states.end(), s.begin(), s.end());
       // The environment observes float32 (reach_avoid_sig.hpp): the critic sees exactly what it saw in training.
-      for (int d = 0; d < 4; ++d) obs[static_cast<std::size_t>(d)] = static_cast<float>(s[static_cast<std::size_t>(d)]);
+      sim::sig_observation(config.env, s, obs);
       const double c = critic(obs);
       if (!std::isfinite(c)) {
         throw std::runtime_error("critic_map: the critic is " + std::to_string(c) + " at attacker (" +

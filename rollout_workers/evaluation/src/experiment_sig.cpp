@@ -84,6 +84,7 @@ nlohmann::json evaluate_sig_position(Defender& defender, const CriticFunction* c
   if (critic) {
     CriticMapConfig ccfg;
     ccfg.defender = position;
+    ccfg.env = setup.env;
     ccfg.lattice = cfg.lattice;
     ccfg.critic_name = critic_name;
     const auto map = critic_map(*critic, *vf_1v1, ccfg);

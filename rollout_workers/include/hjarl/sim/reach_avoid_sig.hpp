@@ -2,7 +2,13 @@
 // The one-vs-one reach-avoid game with single integrators (REFERENCE.md 1), from the defender's side: the
 // policy drives the defender, the adversary (disturbance source) drives the attacker.
 //
-//   state = observation = (xA, yA, xD, yD) on the map [-1, 1]^2 (positions are clamped onto the map)
+//   state = (xA, yA, xD, yD) on the map [-1, 1]^2 (positions are clamped onto the map)
+//   observation (of the policy): observation: positions (default, the authors'): the state. observation: relative:
+//          the state followed by the geometry the optimal defender is a function of (Apollonius circles of the two
+//          positions, distances to the destination), which a small tanh network otherwise has to build itself:
+//            xA - xD, yA - yD, |pA - pD|, then per destination k (centre c_k of its rectangle)
+//            xA - cx_k, yA - cy_k, |pA - c_k|, xD - cx_k, yD - cy_k, |pD - c_k|
+//          (7 + 6 x destinations entries; sig_observation()). The adversary always observes the state.
 //   action a in [-1, 1]^2: defender velocity vD * a, with |a| <= 1 (disk, the HJ model's set, default) or
 //          a clipped per axis (box, the authors' version, which lets the defender run vD sqrt(2) on diagonals), or
 //          vD * a / |a| (circle: always full speed, the disk's boundary, where every optimal HJ defender input lies;
@@ -30,6 +36,7 @@
 //   (make_environment does it from a ValueFunctionCache); reset() throws while it is missing.
 #include <array>
 #include <cstdint>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -67,6 +74,7 @@ struct ReachAvoidSigConfig {
   bool distance_potential = false;      // config "distance_reward: penalty | potential"
   double shaping_gamma = 0.99;          // potential only: must be the learner's gamma
   BoundaryStartsConfig boundary_starts;
+  bool relative_observation = false;    // config "observation: positions | relative"
 };
 
 // Reads the keys above from a map (all optional); throws config::ConfigError naming a bad key.
@@ -75,6 +83,12 @@ ReachAvoidSigConfig read_reach_avoid_sig_config(const config::Node& node);
 std::vector<hj::Rectangle> read_destinations(const config::Node& node, std::string_view key,
                                              std::vector<hj::Rectangle> default_value);
 bool in_destination(const std::vector<hj::Rectangle>& destinations, double x, double y);
+// The policy's observation of `config`: 4 entries, or 7 + 6 x destinations with relative_observation (see above).
+int sig_observation_dim(const ReachAvoidSigConfig& config);
+// Writes the observation of state (xA, yA, xD, yD) into `observation` (sig_observation_dim(config) floats), computed
+// in double and rounded to float, as the environment observes. Allocates nothing; throws std::invalid_argument on
+// wrong sizes.
+void sig_observation(const ReachAvoidSigConfig& config, std::span<const double> state, std::span<float> observation);
 
 class ReachAvoidSig final : public Environment {
  public:
@@ -96,7 +110,8 @@ class ReachAvoidSig final : public Environment {
   std::array<double, 2> last_attacker_velocity() const { return attacker_velocity_; }
 
  private:
-  void observe(std::span<float> observation) const;
+  void observe(std::span<float> observation) const;  // the policy's (sig_observation)
+  void observe_state();                               // the adversary's: observation_ = the state
   void draw_uniform_start(RandomStream& rng, double* x) const;
   void draw_boundary_start(RandomStream& rng);
 
@@ -105,7 +120,7 @@ class ReachAvoidSig final : public Environment {
   std::array<double, 4> state_{};
   std::array<double, 2> attacker_velocity_{};
   std::array<double, 2> command_{};  // the source's raw output
-  std::array<float, 4> observation_{};  // what the adversary reads
+  std::array<float, 4> observation_{};  // what the adversary reads: the state (whatever the policy observes)
   hj::ValueFunctionSource* start_vf_ = nullptr;
   std::vector<double> candidates_;      // kBoundaryBatch x 4 (reserved once)
   hj::ValueQueryResult start_values_;

@@ -20,11 +20,13 @@
 
 namespace hjarl::eval {
 
-// The critic of an observation (xA, yA, xD, yD) of the SIG game.
+// The critic of an observation of the SIG game (sim::sig_observation of env: (xA, yA, xD, yD), then the relative
+// geometry with observation: relative).
 using CriticFunction = std::function<double(std::span<const float> observation)>;
 
 struct CriticMapConfig {
   std::array<double, 2> defender{0.5, 0.0};
+  sim::ReachAvoidSigConfig env;  // the game whose observation the critic reads (relative_observation, destinations)
   Lattice lattice;  // where the critic is evaluated and the AUC computed (the capture map's starts)
   std::string critic_name = "critic";
 };
