@@ -1,7 +1,7 @@
 # HJARL on the quadrotor (REFERENCE.md 3 and 4): per episode a disturbance level drawn from the Boltzmann
 # distribution over the 21 levels (T = 1), then the HJ worst-case roll/pitch torque of that level at every
 # physics step. Value functions: `hjarl-solver solve -c configs/quadrotor.yaml` (quadrotor_level0.00 ..
-# quadrotor_level2.00; ~13 min on 2 cores). PPO as the authors trained it: 64-64 tanh, actor lr 3e-4, critic
+# quadrotor_level2.00; ~4 min on 2 cores). PPO as the authors trained it: 64-64 tanh, actor lr 3e-4, critic
 # lr 1e-3, log-std -0.5, gamma 0.99, clip 0.2, entropy 0.01, 10 epochs, minibatch 64, 32 envs x 2048 steps;
 # 1e7 steps.
 run:
