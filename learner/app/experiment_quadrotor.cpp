@@ -114,7 +114,9 @@ int run_quadrotor_experiment(const QuadrotorOptions& o, const std::string& comma
     for (const char* d : eval::kQuadrotorDisturbances) {
       const std::string name = m["name"].get<std::string>();
       const fs::path file = out / "episodes" / (name + "_" + d + ".json");
-      const json stamp = {{"policy_sha256", policy_sha}, {"protocol_sha256", task_sha}, {"config_sha256", m["config_sha256"]}};
+      const sim::TaskConfig flown = eval::with_evaluation_disturbance(task, d);
+      const json stamp = {{"policy_sha256", policy_sha}, {"protocol_sha256", task_sha}, {"config_sha256", m["config_sha256"]},
+                          {"value_functions", value_function_fingerprint(flown, o.value_functions)}};
       json result = read_json_file(file);
       if (!(result.is_object() && result.value("stamp", json()) == stamp && !policy_sha.empty())) {
         std::fprintf(stderr, "quadrotor: evaluating %s under %s (%d episodes x %d seeds)\n", name.c_str(), d,
@@ -123,7 +125,7 @@ int run_quadrotor_experiment(const QuadrotorOptions& o, const std::string& comma
         ec.episodes = o.episodes;
         ec.seeds = o.eval_seeds;
         ec.first_seed = o.first_eval_seed;
-        const auto r = eval::run_episodes(eval::with_evaluation_disturbance(task, d), resolver, policy, ec, d);
+        const auto r = eval::run_episodes(flown, resolver, policy, ec, d);
         result = eval::to_json(r);
         result["stamp"] = stamp;
         write_text(file, result.dump(2) + "\n");

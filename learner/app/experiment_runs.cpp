@@ -8,6 +8,7 @@
 
 #include "hjarl/common/config.hpp"
 #include "hjarl/common/sha256.hpp"
+#include "hjarl/hj/value_function_file.hpp"
 #include "progress.hpp"
 
 namespace hjarl::app {
@@ -119,6 +120,29 @@ std::string yaml_quoted(const std::string& text) {
 
 }  // namespace
 
+std::string file_sha256(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  if (!in) return "";
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return sha256_hex(ss.str());
+}
+
+json value_function_fingerprint(const sim::TaskConfig& task, const fs::path& dir) {
+  json out = json::object();
+  auto names = task.disturbance.value_function_names();
+  for (auto& n : sim::start_value_function_names(task)) names.push_back(std::move(n));
+  for (const auto& name : names) {
+    // The sidecar's hashes, not its bytes: those hold the solve's wall time, which differs between equal solves.
+    const json sidecar = read_json_file(hj::value_function_paths(dir / name).sidecar);
+    const bool readable = sidecar.is_object() && sidecar.value("problem_hash", json()).is_string() &&
+                          sidecar.value("values_sha256", json()).is_string();
+    out[name] = readable ? sidecar["problem_hash"].get<std::string>() + " " + sidecar["values_sha256"].get<std::string>()
+                         : "missing";
+  }
+  return out;
+}
+
 TrainedMethod train_or_reuse(const MethodRun& run, const std::atomic<bool>* stop) {
   TrainedMethod out;
   json& m = out.record;
@@ -153,13 +177,16 @@ TrainedMethod train_or_reuse(const MethodRun& run, const std::atomic<bool>* stop
   const std::string sha = sha256_hex(effective);
   m["config_sha256"] = sha;
   m["algorithm"] = config.learner.algorithm;
+  const json inputs = value_function_fingerprint(config.task, run.value_functions);
   const json old = read_json_file(run.run_dir / kStampFile);
   const bool reuse = old.is_object() && old.value("config_sha256", "") == sha && old.value("steps", -1LL) == run.steps &&
-                     old.value("seed", 0ULL) == run.seed && fs::exists(run.run_dir / "policy" / "manifest.json");
+                     old.value("seed", 0ULL) == run.seed && old.value("value_functions", json()) == inputs &&
+                     fs::exists(run.run_dir / "policy" / "manifest.json");
   if (reuse) {
     std::fprintf(stderr, "%s: %s: reusing %s (same config, %lld steps, seed %llu)\n", what, name, run.run_dir.c_str(),
                  static_cast<long long>(run.steps), static_cast<unsigned long long>(run.seed));
     m["reused"] = true;
+    m["value_functions"] = inputs;
     m["train_seconds"] = old.value("train_seconds", 0.0);
     if (old.contains("training_evaluation")) m["training_evaluation"] = old["training_evaluation"];
   } else {
@@ -175,7 +202,10 @@ TrainedMethod train_or_reuse(const MethodRun& run, const std::atomic<bool>* stop
       out.stopped = true;
       return out;
     }
-    json s = {{"config_sha256", sha}, {"steps", run.steps}, {"seed", run.seed}};
+    // After training: the run may have solved the value functions it needed.
+    json s = {{"config_sha256", sha}, {"steps", run.steps}, {"seed", run.seed},
+              {"value_functions", value_function_fingerprint(config.task, run.value_functions)}};
+    m["value_functions"] = s["value_functions"];
     s["train_seconds"] = result.wall_seconds;
     s["finished"] = utc_now();
     s["updates"] = result.updates;

@@ -11,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "hjarl/sim/task_config.hpp"
 #include "hjarl/worker/training.hpp"
 
 namespace hjarl::app {
@@ -28,6 +29,12 @@ nlohmann::json read_json_file(const std::filesystem::path& p);
 void write_text(const std::filesystem::path& p, const std::string& text);
 // "a,b,,c" -> {a, b, c}.
 std::vector<std::string> split(const std::string& text);
+// sha256 of the file's bytes; "" when it cannot be read.
+std::string file_sha256(const std::filesystem::path& p);
+// What a run or an evaluation of `task` reads besides its config: {name: "<problem_hash> <values_sha256>"} of every
+// value function its disturbance and its start distribution load from `dir` ("missing" for an absent or unreadable
+// sidecar). Re-solving a function to the same values keeps it; new numerics (or another file) change it.
+nlohmann::json value_function_fingerprint(const sim::TaskConfig& task, const std::filesystem::path& dir);
 // hjarl -> HJARL, ppo -> PPO, rarl -> RARL, rap -> RAP; others unchanged.
 std::string method_label(const std::string& method);
 
@@ -52,15 +59,16 @@ struct MethodRun {
 };
 
 struct TrainedMethod {
-  // {"name", "label", "available", "reason" (when not), "config", "config_sha256", "algorithm", "run_dir", "reused",
-  //  "train_seconds", "training_evaluation" (when the run evaluated itself)}
+  // {"name", "label", "available", "reason" (when not), "config", "config_sha256", "value_functions" (fingerprint),
+  //  "algorithm", "run_dir", "reused", "train_seconds", "training_evaluation" (when the run evaluated itself)}
   nlohmann::json record;
   std::optional<worker::TrainConfig> config;  // when available
   bool stopped = false;                       // `stop` was set while training (rerun to start it again)
 };
 
-// Reads the config with the run's overrides, then reuses the finished run or trains it (progress on stderr). A
-// config that is missing or cannot be used makes the method "not available" with the reason, not an error.
+// Reads the config with the run's overrides, then reuses the finished run (same effective config, steps, seed and
+// value_function_fingerprint) or trains it (progress on stderr). A config that is missing or cannot be used makes
+// the method "not available" with the reason, not an error.
 TrainedMethod train_or_reuse(const MethodRun& run, const std::atomic<bool>* stop);
 
 }  // namespace hjarl::app

@@ -195,6 +195,24 @@ TEST(QuadrotorExperiment, TinyRunWritesReportAndResumes) {
   const std::string err2 = test::read_text(dir / "stderr2.txt");
   EXPECT_EQ(err2.find("evaluating"), std::string::npos) << "finished evaluations are reused:\n" << err2;
   EXPECT_EQ(e2["methods"][0]["results"], e["methods"][0]["results"]);
+
+  // New values under the same problem (what new numerics do): level 0 takes level 1's values. HJARL, which trains
+  // against the levels, trains again; PPO and RARL do not, but their random-HJ evaluations run again, and only those.
+  const fs::path vf = dir / "vf";
+  fs::copy_file(vf / "quadrotor_level1.00.npy", vf / "quadrotor_level0.00.npy", fs::copy_options::overwrite_existing);
+  auto sidecar = json::parse(test::read_text(vf / "quadrotor_level0.00.json"));
+  sidecar["values_sha256"] = json::parse(test::read_text(vf / "quadrotor_level1.00.json"))["values_sha256"];
+  std::ofstream(vf / "quadrotor_level0.00.json") << sidecar.dump(2);
+  ASSERT_EQ(test::run_command(command + " 2>" + (dir / "stderr3.txt").string()), 0) << test::read_text(dir / "stderr3.txt");
+  const auto e3 = json::parse(test::read_text(out / "experiment.json"));
+  const std::string err3 = test::read_text(dir / "stderr3.txt");
+  for (const auto& s : e3["value_function_solves"]) EXPECT_TRUE(s["reused"].get<bool>());
+  EXPECT_FALSE(e3["methods"][0]["reused"].get<bool>()) << err3;
+  EXPECT_TRUE(e3["methods"][1]["reused"].get<bool>()) << err3;
+  EXPECT_TRUE(e3["methods"][2]["reused"].get<bool>()) << err3;
+  EXPECT_NE(err3.find("evaluating ppo under hj_random_level"), std::string::npos) << err3;
+  EXPECT_EQ(err3.find("evaluating ppo under random "), std::string::npos) << err3;
+  EXPECT_EQ(err3.find("evaluating ppo under constant"), std::string::npos) << err3;
 }
 
 }  // namespace
