@@ -102,15 +102,23 @@ struct Quadrotor5d {
   explicit Quadrotor5d(const QuadrotorParams& p)
       : full(p), control_set(full.control_set), disturbance_set(full.disturbance_set) {}
 
+  // (phi, theta, p, q, r) -> the full state at psi = 0, and a full per-dimension array -> psi's entry dropped.
+  HJARL_INLINE static void with_psi(const float* x, float* x6) {
+    x6[0] = x[0];
+    x6[1] = x[1];
+    x6[2] = 0.0f;
+    for (int i = 2; i < 5; ++i) x6[i + 1] = x[i];
+  }
+  HJARL_INLINE static void without_psi(const float* v6, float* v) {
+    v[0] = v6[0];
+    v[1] = v6[1];
+    for (int i = 2; i < 5; ++i) v[i] = v6[i + 1];
+  }
   HJARL_INLINE void drift(const float* x, float* f) const {
-    const float x6[6] = {x[0], x[1], 0.0f, x[2], x[3], x[4]};
-    float f6[6];
+    float x6[6], f6[6];
+    with_psi(x, x6);
     full.drift(x6, f6);
-    f[0] = f6[0];
-    f[1] = f6[1];
-    f[2] = f6[3];
-    f[3] = f6[4];
-    f[4] = f6[5];
+    without_psi(f6, f);
   }
   HJARL_INLINE void dynamics(const float* x, float* f, float* G, float* D) const {
     drift(x, f);
@@ -132,14 +140,10 @@ struct Quadrotor5d {
     return h;
   }
   HJARL_INLINE void dissipation_bounds(const float* x, float* alpha) const {
-    const float x6[6] = {x[0], x[1], 0.0f, x[2], x[3], x[4]};
-    float alpha6[6];
+    float x6[6], alpha6[6];
+    with_psi(x, x6);
     full.dissipation_bounds(x6, alpha6);
-    alpha[0] = alpha6[0];
-    alpha[1] = alpha6[1];
-    alpha[2] = alpha6[3];
-    alpha[3] = alpha6[4];
-    alpha[4] = alpha6[5];
+    without_psi(alpha6, alpha);
   }
 };
 
