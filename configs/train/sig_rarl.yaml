@@ -5,9 +5,10 @@
 # 2048 steps x 4 envs, minibatch 64, 15 epochs, lambda 0.95, clip 0.2, no entropy bonus, value
 # coefficient 0.5, grad-norm 0.5, stop the update when approx KL > 1.5 x 0.01; 1e7 steps. The value functions
 # (run.value_function_dir) are not needed to train; `hjarl-eval capture-map` uses them to evaluate.
-# The PPO settings are sig_hjarl.yaml's (gamma 0.999, distance weight 0.1, annealed rate, log-std cap -2.5; its
-# header says why): methods differ only in what plays the attacker. HJARL's HJ-informed start curriculum
-# (boundary_starts) is part of the HJ guidance and stays HJARL's. The authors' settings: see sig_hjarl.yaml.
+# The PPO and observation settings are sig_hjarl.yaml's (gamma 0.999, distance weight 0.1, annealed rate, log-std
+# cap -2.5, relative observation, 8 envs; its header says why): methods differ only in what plays the attacker.
+# HJARL's HJ-informed start curriculum (boundary_starts) is part of the HJ guidance and stays HJARL's. The authors'
+# settings: see sig_hjarl.yaml.
 run:
   name: sig_rarl
   seed: 1
@@ -27,12 +28,13 @@ task:
     destinations: [[0.6, 0.8, 0.1, 0.3]]
     defender_action: disk      # the HJ model's set (REFERENCE.md 1 fix)
     distance_reward_weight: 0.1   # as sig_hjarl.yaml (the authors': 1)
+    observation: relative      # as sig_hjarl.yaml (the authors': positions)
     dt: 0.005
     max_steps: 2000
   disturbance:
     kind: external             # the adversary network's action in [-1, 1]^2, scaled: the attacker's velocity
 rollout:
-  num_envs: 4
+  num_envs: 8                # as sig_hjarl.yaml (the authors': 4)
   num_steps: 2048
 policy:
   actor_hidden: [64, 64]
@@ -40,14 +42,14 @@ policy:
   activation: tanh
   log_std_init: 0.0
   log_std_final: -2.5        # as sig_hjarl.yaml
-  normalize_observations: false   # SB3's default (no VecNormalize): raw positions in [-1, 1]
+  normalize_observations: false   # SB3's default (no VecNormalize): every entry within [-2.9, 2.9]
   normalize_rewards: false
 ppo:
   learning_rate: 3.0e-4
   anneal_lr: true            # as sig_hjarl.yaml (SB3: constant)
   gamma: 0.999               # as sig_hjarl.yaml (SB3 / the authors: 0.99)
   gae_lambda: 0.95
-  num_minibatches: 128       # minibatch 64
+  num_minibatches: 128       # minibatch 128, as sig_hjarl.yaml
   update_epochs: 15
   clip_coef: 0.2
   clip_vloss: false          # SB3: clip_range_vf None
