@@ -1,4 +1,5 @@
-// Value + gradient queries of ValueInterpolator: the rollout workers' hot path.
+// Value + gradient queries of ValueInterpolator: the rollout workers' hot path, one state at a time (evaluate) and
+// in batches (evaluate_batch, nearby or scattered: prefetching).
 //   build/bin/bench_interpolation [--benchmark_filter=...]   (BM_MemoryLatency: the memory behind random queries)
 // Random states: every query misses the cache (the worst case). Trajectory: states move a fraction of
 // a cell per query, as a rollout does at 200 Hz (the common case).
@@ -72,6 +73,29 @@ void BM_ValueAndGradient(benchmark::State& state) {
                  std::to_string(interp.bytes() >> 20) + " MiB");
 }
 
+// The same states answered in batches of 256 (evaluate_batch), {dims, points, trajectory?, scattered?}: with
+// StateLocality::scattered the batch prefetches the table memory a few states ahead.
+void BM_ValueAndGradientBatch(benchmark::State& state) {
+  const int dims = static_cast<int>(state.range(0)), points = static_cast<int>(state.range(1));
+  const bool trajectory = state.range(2) != 0, scattered = state.range(3) != 0;
+  const auto& interp = interpolator(dims, points);
+  constexpr int kCount = 1 << 16, kBatch = 256;
+  const auto xs = states(dims, kCount, trajectory);
+  std::vector<float> value(kBatch), gradient(static_cast<std::size_t>(kBatch) * dims);
+  const auto locality = scattered ? StateLocality::scattered : StateLocality::nearby;
+  int i = 0;
+  for (auto _ : state) {
+    interp.evaluate_batch(&xs[static_cast<std::size_t>(i) * dims], kBatch, value.data(), gradient.data(), nullptr,
+                          locality);
+    benchmark::DoNotOptimize(value.data());
+    benchmark::ClobberMemory();
+    i = (i + kBatch) & (kCount - 1);
+  }
+  state.SetItemsProcessed(state.iterations() * kBatch);
+  state.SetLabel(std::string(trajectory ? "trajectory" : "random") + (scattered ? ", scattered" : ", nearby") +
+                 ", table " + std::to_string(interp.bytes() >> 20) + " MiB");
+}
+
 // The machine's memory latency by table size: a chase of dependent loads through a random cycle over one
 // 64-byte line per entry, on 2 MiB-aligned memory advised onto huge pages like the interpolation tables. It tells
 // how much of a random-state query is the memory's, not the interpolation's.
@@ -105,5 +129,17 @@ BENCHMARK(BM_ValueAndGradient)
     ->Args({3, 100, 0})
     ->Args({6, 15, 0})
     ->Args({6, 15, 1});
+
+BENCHMARK(BM_ValueAndGradientBatch)
+    ->Args({4, 45, 0, 0})
+    ->Args({4, 45, 0, 1})
+    ->Args({4, 45, 1, 0})
+    ->Args({4, 45, 1, 1})
+    ->Args({3, 100, 0, 0})
+    ->Args({3, 100, 0, 1})
+    ->Args({6, 15, 0, 0})
+    ->Args({6, 15, 0, 1})
+    ->Args({6, 15, 1, 0})
+    ->Args({6, 15, 1, 1});
 
 BENCHMARK_MAIN();

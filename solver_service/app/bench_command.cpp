@@ -155,6 +155,12 @@ void add_bench_command(CLI::App& app) {
           const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
           line["query_ns_random_state"] = s / *queries * 1e9;
           line["query_checksum"] = sink;
+          std::vector<float> value(*queries), gradient(static_cast<std::size_t>(*queries) * nd);
+          const auto t1 = std::chrono::steady_clock::now();
+          interp.evaluate_batch(states.data(), *queries, value.data(), gradient.data(), nullptr,
+                                hj::StateLocality::scattered);
+          const double sb = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+          line["query_ns_random_state_scattered_batch"] = sb / *queries * 1e9;
         }
         std::cout << line.dump() << std::endl;
       }

@@ -62,18 +62,15 @@ void LocalValueFunction::query(std::span<const double> states, const ValueQueryO
   out.optimal_controls.resize(count * out.control_dim);
   out.worst_disturbances.resize(count * out.disturbance_dim);
   const SystemModel& disturbance_system = system_at(options.level);
+  interpolator_.evaluate_batch(states.data(), count, out.values.data(), out.gradients.data(), out.in_bounds.data());
+  if (out.control_dim == 0 && out.disturbance_dim == 0) return;
   for (std::int64_t i = 0; i < count; ++i) {
     const double* x = states.data() + i * nd;
-    const auto r = interpolator_.evaluate(x);
-    out.values[i] = r.value;
-    std::copy(r.gradient, r.gradient + nd, out.gradients.begin() + i * nd);
-    out.in_bounds[i] = r.in_bounds ? 1 : 0;
-    if (out.control_dim == 0 && out.disturbance_dim == 0) continue;
+    const float* gradient = out.gradients.data() + i * nd;
     for (int d = 0; d < nd; ++d) state_f_[d] = static_cast<float>(x[d]);
-    if (out.control_dim) system_->optimal_control(state_f_.data(), r.gradient, &out.optimal_controls[i * out.control_dim]);
+    if (out.control_dim) system_->optimal_control(state_f_.data(), gradient, &out.optimal_controls[i * out.control_dim]);
     if (out.disturbance_dim)
-      disturbance_system.optimal_disturbance(state_f_.data(), r.gradient,
-                                             &out.worst_disturbances[i * out.disturbance_dim]);
+      disturbance_system.optimal_disturbance(state_f_.data(), gradient, &out.worst_disturbances[i * out.disturbance_dim]);
   }
 }
 

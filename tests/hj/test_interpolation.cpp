@@ -320,6 +320,30 @@ TEST(ValueInterpolator, BatchEqualsSingleEvaluationsAndCountsClamped) {
     for (int d = 0; d < 4; ++d) EXPECT_EQ(gradient[i * 4 + d], r.gradient[d]) << "state " << i << " dim " << d;
   }
   EXPECT_EQ(interp.evaluate_batch(states.data(), 0, value.data(), gradient.data()), 0);
+
+  // Both localities, and batches shorter than, equal to and just over the scattered pipeline's depth: the same
+  // numbers and in_bounds flags as one evaluate() per state.
+  for (const auto locality : {StateLocality::nearby, StateLocality::scattered}) {
+    for (const int n : {0, 1, 3, 4, 5, 9, count}) {
+      SCOPED_TRACE(std::string(locality == StateLocality::nearby ? "nearby" : "scattered") + ", " +
+                   std::to_string(n) + " states");
+      std::vector<float> v(n + 1, -7.0f), grad(n * 4 + 1, -7.0f);
+      std::vector<std::uint8_t> inside(n + 1, 7);
+      int expected_clamped = 0;
+      const auto got = interp.evaluate_batch(states.data(), n, v.data(), grad.data(), inside.data(), locality);
+      for (int i = 0; i < n; ++i) {
+        const auto r = interp.evaluate(&states[i * 4]);
+        expected_clamped += r.in_bounds ? 0 : 1;
+        EXPECT_EQ(v[i], r.value) << "state " << i;
+        for (int d = 0; d < 4; ++d) EXPECT_EQ(grad[i * 4 + d], r.gradient[d]) << "state " << i << " dim " << d;
+        EXPECT_EQ(inside[i], r.in_bounds ? 1 : 0) << "state " << i;
+      }
+      EXPECT_EQ(got, expected_clamped);
+      EXPECT_EQ(v[n], -7.0f) << "wrote past the batch";
+      EXPECT_EQ(grad[n * 4], -7.0f) << "wrote past the batch";
+      EXPECT_EQ(inside[n], 7) << "wrote past the batch";
+    }
+  }
 }
 
 TEST(CheckState, RejectsWrongSizesAndNonFiniteEntries) {
@@ -391,6 +415,13 @@ TEST(ValueInterpolator, EvaluateAllocatesNothing) {
     for (int i = 0; i < 1000; ++i) sink += interp.evaluate(&states[i * g.ndim()]).value;
     const auto clamped = interp.evaluate_batch(states.data(), 1000, value.data(), gradient.data());
     g_counting = false;
+    std::vector<float> value_scattered(1000), gradient_scattered(1000 * g.ndim());
+    g_counting = true;
+    interp.evaluate_batch(states.data(), 1000, value_scattered.data(), gradient_scattered.data(), nullptr,
+                          StateLocality::scattered);
+    g_counting = false;
+    EXPECT_EQ(value_scattered, value);
+    EXPECT_EQ(gradient_scattered, gradient);
     EXPECT_EQ(g_allocations.load(), 0) << "evaluate()/evaluate_batch() allocated";
     EXPECT_TRUE(std::isfinite(sink));
     EXPECT_GE(clamped, 0);

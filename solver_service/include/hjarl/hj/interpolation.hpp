@@ -23,6 +23,8 @@ struct InterpolatedValue {
   bool in_bounds = true;
 };
 
+enum class StateLocality { nearby, scattered };
+
 class ValueInterpolator {
  public:
   ValueInterpolator() = default;
@@ -34,17 +36,20 @@ class ValueInterpolator {
   // x has ndim() entries and must be finite (validate at the boundary: see check_state).
   InterpolatedValue evaluate(const double* x) const;
   float value(const double* x) const { return evaluate(x).value; }
-  // Batch: states row-major (count x ndim), outputs value[count], gradient[count x ndim]; returns
-  // the number of states that were outside the grid and clamped.
-  std::int64_t evaluate_batch(const double* states, std::int64_t count, float* value, float* gradient) const;
+  // Batch: states row-major (count x ndim), outputs value[count], gradient[count x ndim] and, when not null,
+  // in_bounds[count] (1 or 0); returns the number of states that were outside the grid and clamped.
+  // `scattered` states (far apart, as in a sweep over random states of a table larger than the cache) are located
+  // and their table memory prefetched a few states ahead, so their cache misses overlap: 2.5-3x over `nearby` on
+  // random states, but slower for states whose memory is already cached (rollouts, whose states move a fraction of
+  // a cell per step, and sweeps over lattices).
+  std::int64_t evaluate_batch(const double* states, std::int64_t count, float* value, float* gradient,
+                              std::uint8_t* in_bounds = nullptr,
+                              StateLocality locality = StateLocality::nearby) const;
 
   // Memory of the table (value and gradient per node).
   std::uint64_t bytes() const { return table_size_ * sizeof(float); }
 
  private:
-  template <int N>
-  InterpolatedValue evaluate_n(const double* x) const;
-
   Grid grid_;
   // Node-major: value, dV/dx_0, ..., dV/dx_{N-1}. Immutable once built, so copies share it. Large tables
   // sit on transparent huge pages: random queries then miss the TLB far less often.
