@@ -110,10 +110,21 @@ std::unique_ptr<eval::ExportedPolicy> load_policy(const std::string& dir, const 
   return p;
 }
 
-// A SIG policy must read the observation of --task's game (observation: positions | relative).
-std::unique_ptr<eval::ExportedPolicy> load_sig_policy(const std::string& dir, const sim::ReachAvoidSigConfig& env,
+// A SIG policy must read the observation of --task's game (observation: positions | relative). Without --task the
+// game is the paper's with the observation the policy was trained on, read from its manifest's observation_names.
+std::unique_ptr<eval::ExportedPolicy> load_sig_policy(const std::string& dir, sim::ReachAvoidSigConfig& env,
                                                       const std::string& task_path) {
   auto p = load_policy(dir, "reach_avoid_sig");
+  if (task_path.empty()) {
+    std::ifstream in(fs::path(dir) / "manifest.json");
+    const auto m = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);  // load() has parsed it already
+    sim::ReachAvoidSigConfig relative = env;
+    relative.relative_observation = true;
+    if (m.is_object() && m.contains("observation_names") &&
+        m.at("observation_names") == nlohmann::json(sim::ReachAvoidSig(relative).spec().observation.names)) {
+      env.relative_observation = true;
+    }
+  }
   const int expected = sim::sig_observation_dim(env);
   if (p->model().obs_dim() != expected) {
     throw UsageError("--policy " + dir + ": the policy reads " + std::to_string(p->model().obs_dim()) +
@@ -135,7 +146,7 @@ int run_capture_map(const Common& c, bool hj_defender, bool standing, const std:
     throw UsageError("capture-map: give exactly one of --policy DIR, --hj-defender, --standing");
   }
   const auto pos = parse_numbers(c.defender_text, "--defender", 2);
-  const SigTask task = read_sig_task(c.task_path);
+  SigTask task = read_sig_task(c.task_path);
   check_on_map(pos, task.env);
   if (!fs::is_directory(c.value_function_dir)) {
     throw UsageError("--value-functions " + c.value_function_dir + " is not a directory (solve with `hjarl-solver solve -c configs/sig_game.yaml`)");
@@ -193,7 +204,7 @@ int run_critic_map(const Common& c, bool hj_critic, int lattice_points) {
     throw UsageError("critic-map: give exactly one of --policy DIR, --hj-critic");
   }
   const auto pos = parse_numbers(c.defender_text, "--defender", 2);
-  const SigTask task = read_sig_task(c.task_path);
+  SigTask task = read_sig_task(c.task_path);
   check_on_map(pos, task.env);
   if (!fs::is_directory(c.value_function_dir)) {
     throw UsageError("--value-functions " + c.value_function_dir + " is not a directory");
@@ -223,6 +234,7 @@ int run_critic_map(const Common& c, bool hj_critic, int lattice_points) {
     };
   } else {
     policy = load_sig_policy(c.policy_dir, task.env, c.task_path);
+    cfg.env = task.env;  // with the observation the policy reads
     cfg.critic_name = policy->name();
     critic = [&](std::span<const float> o) { return policy->value(o); };
   }
@@ -277,7 +289,7 @@ class Commands final : public EvalCommands {
     const auto game_flags = [&](CLI::App* s) {
       s->add_option("--defender", c.defender_text, "defender position x,y (e.g. 0.5,0 or =-0.5,-0.5)")->capture_default_str();
       s->add_option("--value-functions", c.value_function_dir, "folder of sig_1v1 / sig_1v0")->capture_default_str();
-      s->add_option("--task", c.task_path, "task file of the game (configs/envs/sig_game.yaml); default: the paper's game");
+      s->add_option("--task", c.task_path, "task file of the game (configs/envs/sig_game.yaml); default: the paper's game, observed as the policy's manifest says (observation_names)");
       s->add_option("--out", c.out, "output prefix: writes PREFIX.png and PREFIX.json")->required();
       s->add_option("--lattice-points", lattice_points, "attacker starts per axis over [-0.95, 0.95] (default 39: step 0.05)");
     };

@@ -82,11 +82,8 @@ nlohmann::json evaluate_sig_position(Defender& defender, const CriticFunction* c
   cell["capture_png"] = relative_to_base(cpng, relative_to);
   cell["capture_json"] = relative_to_base(cjson, relative_to);
   if (critic) {
-    CriticMapConfig ccfg;
-    ccfg.defender = position;
-    ccfg.env = setup.env;
-    ccfg.lattice = cfg.lattice;
-    ccfg.critic_name = critic_name;
+    // Every field given (the env's default destinations would trip GCC 12's false -Wmaybe-uninitialized).
+    const CriticMapConfig ccfg{position, setup.env, cfg.lattice, critic_name};
     const auto map = critic_map(*critic, *vf_1v1, ccfg);
     auto mj = to_json(map);
     const fs::path mpng = critic_prefix.string() + ".png", mjson = critic_prefix.string() + ".json";
