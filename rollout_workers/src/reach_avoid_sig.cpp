@@ -81,7 +81,7 @@ void sig_observation(const ReachAvoidSigConfig& config, std::span<const double> 
   detail::check_size(kName, "state", state, 4);
   detail::check_size(kName, "observation", observation, sig_observation_dim(config));
   const double xA = state[0], yA = state[1], xD = state[2], yD = state[3];
-  for (int i = 0; i < 4; ++i) observation[static_cast<std::size_t>(i)] = static_cast<float>(state[static_cast<std::size_t>(i)]);
+  for (std::size_t i = 0; i < 4; ++i) observation[i] = static_cast<float>(state[i]);
   if (!config.relative_observation) return;
   std::size_t k = 4;
   const auto relative = [&](double x, double y, double cx, double cy) {
@@ -148,10 +148,12 @@ ReachAvoidSig::ReachAvoidSig(const ReachAvoidSigConfig& config) : config_(config
   spec_.adversary.observation_dim = 4;
 }
 
-void ReachAvoidSig::observe(std::span<float> observation) const { sig_observation(config_, state_, observation); }
+void ReachAvoidSig::observe(std::span<float> observation) const {
+  sig_observation(config_, state_, observation);
+}
 
 void ReachAvoidSig::observe_state() {
-  for (int i = 0; i < 4; ++i) observation_[static_cast<std::size_t>(i)] = static_cast<float>(state_[static_cast<std::size_t>(i)]);
+  for (std::size_t i = 0; i < 4; ++i) observation_[i] = static_cast<float>(state_[i]);
 }
 
 void ReachAvoidSig::set_start_value_function(hj::ValueFunctionSource* vf) {

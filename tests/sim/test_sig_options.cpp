@@ -393,6 +393,28 @@ TEST(SigObservation, OneBlockPerDestinationAndPositionsByDefault) {
   EXPECT_THROW(env.reset(rng, wrong), std::invalid_argument);
 }
 
+TEST(SigObservation, RelativeStepAllocatesNothing) {
+  ReachAvoidSigConfig c;
+  c.relative_observation = true;
+  ReachAvoidSig env(c);
+  NoDisturbance none;
+  env.set_disturbance(&none);
+  RandomStream rng(8);
+  std::vector<float> obs(13);
+  const float a[2] = {0.3f, -0.2f};
+  const auto run = [&](int episodes) {
+    for (int e = 0; e < episodes; ++e) {
+      env.reset(rng, obs);
+      for (int t = 0; t < 50; ++t)
+        if (const auto r = env.step(a, obs); r.terminated || r.truncated) break;
+    }
+  };
+  run(2);
+  const auto before = test::allocation_count();
+  run(20);
+  EXPECT_EQ(test::allocation_count() - before, 0u);
+}
+
 TEST(SigObservation, UnknownObservationIsAnErrorNamingTheKey) {
   try {
     read_task_config(
