@@ -7,7 +7,8 @@
 # maps against the HJ attacker: recall of the HJ defender-win starts at (0.5, 0) / (0, 0) / (-0.5, -0.5) went from
 # 0.979-0.990 / 0.952-0.979 / 0.887-0.962 with the authors' settings to 0.985-0.987 / 0.982-0.988 / 0.947-0.967 with
 # the first four, 0.985-0.989 / 0.980-0.988 / 0.969-0.974 with the first five, and 0.988-0.990 / 0.988 /
-# 0.986-0.988 with all seven (seeds 4-5: 0.989 / 0.988 / 0.985-0.988; the optimal HJ defender: 0.990 / 0.989 / 0.988)):
+# 0.986-0.988 with all seven (seeds 4-8: 0.988-0.990 / 0.987-0.988 / 0.985-0.988; the optimal HJ defender: 0.990 /
+# 0.989 / 0.988)):
 #   gamma 0.999 (their 0.99): a game from (-0.5, -0.5) lasts ~180 steps, and 0.99^180 = 0.16 left little of the
 #     +-200 outcome against the per-step distance term;
 #   distance_reward_weight 0.1 (their 1): the per-step -|pA - pD| pulls towards pure pursuit, the outcome is the task;
