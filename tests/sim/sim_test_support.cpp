@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <cstdlib>
+#include <map>
 #include <new>
 
 #include "hjarl/common/config.hpp"
@@ -87,13 +88,15 @@ value_functions:
   return vf;
 }
 
-const hj::ValueFunction& quadrotor_level1() {
-  static const hj::ValueFunction vf = solve_one(R"(
+const hj::ValueFunction& quadrotor_at_level(double level) {
+  static std::map<double, hj::ValueFunction> solved;
+  if (const auto it = solved.find(level); it != solved.end()) return it->second;
+  return solved.emplace(level, solve_one(R"(
 value_functions:
   - name: quadrotor
     system: quadrotor_6d
     parameters: {ixx: 1.4e-5, iyy: 1.4e-5, izz: 2.17e-5, torque_bound: [5.3e-3, 5.3e-3, 1.43e-4]}
-    levels: [1.0]
+    levels: [)" + std::to_string(level) + R"(]
     grid:
       lo: [-1.3089969389957472, -1.3089969389957472, -1.3089969389957472, -3.141592653589793, -3.141592653589793, -3.141592653589793]
       hi: [1.3089969389957472, 1.3089969389957472, 1.3089969389957472, 3.141592653589793, 3.141592653589793, 3.141592653589793]
@@ -101,8 +104,9 @@ value_functions:
     mode: max_over_time
     time: {horizon: 0.5}
     solver: {spatial_scheme: eno2, time_integrator: rk2, dissipation: local, cfl: 0.75}
-)");
-  return vf;
+)")).first->second;
 }
+
+const hj::ValueFunction& quadrotor_level1() { return quadrotor_at_level(1.0); }
 
 }  // namespace hjarl::sim::test

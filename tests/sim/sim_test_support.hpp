@@ -15,10 +15,11 @@ std::uint64_t allocation_count();
 
 // Coarse solves of the shipped problems (same systems and parameters as configs/*.yaml):
 //   sig_1v1 (25^4, horizon 2.5), sig_1v0 (41^2, horizon 2), dubins_1v0 (41x41x36, horizon 15),
-//   quadrotor_6d at level 1.0 (9^6, horizon 0.5).
+//   quadrotor_6d at level 1.0 or any other (9^6, horizon 0.5; each level solved once, from one thread).
 const hj::ValueFunction& sig_1v1();
 const hj::ValueFunction& sig_1v0();
 const hj::ValueFunction& dubins_1v0();
 const hj::ValueFunction& quadrotor_level1();
+const hj::ValueFunction& quadrotor_at_level(double level);
 
 }  // namespace hjarl::sim::test

@@ -195,13 +195,12 @@ std::array<float, 4> pd_controller(std::span<const double> s, double kp, double 
 }
 
 TEST(Quadrotor, HjWorstCaseBeatsAPdControllerSoonerThanRandomAndConstantOfTheSameBound) {
-  hj::LocalValueFunction vf(test::quadrotor_level1());
-  // Level 0.73 (the level-1 value function with its disturbance box scaled, ValueQueryOptions::level): a box of
-  // +-3.9e-3 N m on roll and pitch. Measured with this controller: at 0.5 every source fails to crash it in 10 s,
-  // at 0.8 and above constant wind at the box corner saturates the motors as fast as the HJ case (both ~20
-  // steps); at 0.73 it withstands constant and random torques for whole episodes and the HJ worst case crashes
-  // it in most episodes (mean length 251 of 1000).
-  const double level = 0.73, bound = level * 5.3e-3;
+  // Level 0.75 and its own value function: a box of +-4.0e-3 N m on roll and pitch. Measured with this controller
+  // (mean length of 10 episodes, HJ / random / constant): level 0.65 1000 / 1000 / 1000 (nothing crashes it),
+  // 0.73 451 / 1000 / 1000, 0.75 59 / 1000 / 903, 0.77 35 / 1000 / 613, 0.8 26 / 1000 / 26 (constant wind at the
+  // box corner saturates the motors as fast as the HJ case).
+  hj::LocalValueFunction vf(test::quadrotor_at_level(0.75));
+  const double level = 0.75, bound = level * 5.3e-3;
   HjDisturbance hj_source = HjDisturbance::fixed({level, &vf});
   RandomDisturbance random(std::vector<double>{bound, bound, 0.0});
   ConstantDisturbance constant(std::vector<double>{bound, bound, 0.0});
