@@ -1,5 +1,7 @@
 # RAP (Vinitsky et al. 2020) on the quadrotor (REFERENCE.md 3 and 4): as quadrotor_rarl.yaml with a population of
 # 2 adversary networks (the authors' runs), one drawn uniformly per episode, each trained on its own episodes.
+# The adversaries' bound is RARL's, half the torque bound (at 2 x every training episode crashed: 64 / 90 / 61 under
+# random HJ / random / constant; at 0.5 x 306 / 967 / 588; seed 1, 1e7 steps).
 run:
   name: quadrotor_rap
   seed: 1
@@ -17,7 +19,7 @@ task:
     control_substeps: 2
     max_steps: 1000
     integrator: {kind: rk4}
-    disturbance_bound: [1.06e-2, 1.06e-2, 2.86e-4]
+    disturbance_bound: [2.65e-3, 2.65e-3, 7.15e-5]   # 0.5 x the torque bound, as quadrotor_rarl.yaml
     yaw_disturbance: false
   disturbance:
     kind: external             # the drawn adversary network's torques

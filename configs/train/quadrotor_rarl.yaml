@@ -1,7 +1,10 @@
 # RARL (Pinto et al. 2017) on the quadrotor (REFERENCE.md 3 and 4): one adversary network of the protagonist's
-# architecture outputs roll and pitch torques (its action in [-1, 1]^3 scaled to task.env.disturbance_bound, 2 x the
-# torque bound: the HJ disturbance's largest level; yaw off as for HJARL), rewarded with -r; 10 protagonist updates,
-# then 10 adversary updates, and again. PPO settings and budget as quadrotor_hjarl.yaml.
+# architecture outputs roll and pitch torques (its action in [-1, 1]^3 scaled to task.env.disturbance_bound, half the
+# torque bound; yaw off as for HJARL), rewarded with -r; 10 protagonist updates, then 10 adversary updates, and again.
+# PPO settings and budget as quadrotor_hjarl.yaml. The bound, measured (seed 1, 1e7 steps, mean length under random
+# HJ / random / constant): at 2 x the torque bound (the HJ disturbance's largest level) and at 1 x the adversary
+# learns within its first 10 updates to crash the protagonist in 3-4 steps, which never learns to fly (every training
+# episode crashes; 79 / 98 / 89 at 2 x); at 0.5 x it flies 318 / 967 / 678.
 run:
   name: quadrotor_rarl
   seed: 1
@@ -19,7 +22,7 @@ task:
     control_substeps: 2
     max_steps: 1000
     integrator: {kind: rk4}
-    disturbance_bound: [1.06e-2, 1.06e-2, 2.86e-4]
+    disturbance_bound: [2.65e-3, 2.65e-3, 7.15e-5]   # 0.5 x the torque bound (see above)
     yaw_disturbance: false
   disturbance:
     kind: external             # the adversary network's torques

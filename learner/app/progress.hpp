@@ -33,11 +33,15 @@ class ProgressLine final : public hjarl::rl::StatsSink {
     const double rate = s.outcome_rate(outcome_);
     char rate_text[64] = "";
     if (!outcome_.empty()) std::snprintf(rate_text, sizeof(rate_text), "  %s %.3f", outcome_.c_str(), std::isnan(rate) ? 0.0 : rate);
-    std::fprintf(stderr, "%supdate %llu  steps %llu/%llu (%.1f%%)  %.0f steps/s  return %.1f%s  kl %.4f  ETA %s%s",
+    // No protagonist update, no KL: RARL's and RAP's adversary phases.
+    const double kl = s.loss("approx_kl");
+    char kl_text[32] = "-";
+    if (!std::isnan(kl)) std::snprintf(kl_text, sizeof(kl_text), "%.4f", kl);
+    std::fprintf(stderr, "%supdate %llu  steps %llu/%llu (%.1f%%)  %.0f steps/s  return %.1f%s  kl %s  ETA %s%s",
                  tty_ ? "\r\033[K" : "", static_cast<unsigned long long>(s.update),
                  static_cast<unsigned long long>(s.total_steps), static_cast<unsigned long long>(s.target_steps),
                  100.0 * static_cast<double>(s.total_steps) / static_cast<double>(std::max<std::uint64_t>(1, s.target_steps)),
-                 s.steps_per_second, s.episode_return_mean, rate_text, s.loss("approx_kl"),
+                 s.steps_per_second, s.episode_return_mean, rate_text, kl_text,
                  format_duration(eta).c_str(), tty_ ? "" : "\n");
     std::fflush(stderr);
   }
