@@ -11,6 +11,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "figure_common.hpp"
+#include "report_format.hpp"
 #include "hjarl/common/config.hpp"
 #include "hjarl/sim/random.hpp"
 
@@ -318,7 +319,7 @@ std::string render_dubins_report(const json& e) {
       }
     }
     if (!m.value("available", false)) {
-      unavailable.push_back("- " + label + ": not available (" + m.value("reason", std::string("no reason recorded")) + ")");
+      unavailable.push_back(report::not_available_line(label, m));
       md << "| " << label << " | not available | " << (sim ? "not available | " : "")
          << (random_starts > 0 ? "not available | " : "") << paper << " | " << manual << " |\n";
       continue;
@@ -395,16 +396,9 @@ std::string render_dubins_report(const json& e) {
           "destination; a grey circle of the capture radius marks a capture, a filled red dot an arrival.\n\n";
     md << "![trajectories](" << figures["trajectories"].get<std::string>() << ")\n\n";
   }
-  if (!unavailable.empty()) {
-    md << "## Not available\n\n";
-    for (const auto& u : unavailable) md << u << "\n";
-    md << "\n";
-  }
+  report::not_available_section(md, unavailable);
 
-  md << "## Record\n\n";
-  md << "- git revision: `" << e.value("git_revision", std::string("unknown")) << "`";
-  if (e.contains("git_dirty") && e["git_dirty"].is_boolean())
-    md << (e["git_dirty"].get<bool>() ? " (uncommitted changes)" : " (clean)");
+  report::record_heading(md, e);
   md << "\n- started: " << e.value("started", std::string("?")) << ", wall time "
      << fixed(e.value("wall_seconds", 0.0), 1) << " s\n";
   md << "- seed " << e.value("seed", 0ULL) << ", " << e.value("steps", 0LL) << " steps per method; value functions `"

@@ -187,8 +187,7 @@ std::string render_quadrotor_report(const json& e) {
     const std::string label = m.value("label", m.value("name", std::string("?")));
     md << "| " << label << " |";
     if (!m.value("available", false)) {
-      unavailable.push_back("- " + label + ": not available (" + m.value("reason", std::string("no reason recorded")) +
-                            ")");
+      unavailable.push_back(report::not_available_line(label, m));
       for (std::size_t k = 0; k < kQuadrotorDisturbances.size(); ++k) md << " not available |";
       md << "\n";
       continue;
@@ -240,16 +239,9 @@ std::string render_quadrotor_report(const json& e) {
           "their own training disturbances):\n\n![learning curves]("
        << figs["learning_curves"].get<std::string>() << ")\n\n";
   md << "Every episode (seed, length, return, outcome, level): `episodes/`.\n\n";
-  if (!unavailable.empty()) {
-    md << "## Not available\n\n";
-    for (const auto& u : unavailable) md << u << "\n";
-    md << "\n";
-  }
+  report::not_available_section(md, unavailable);
 
-  md << "## Record\n\n";
-  md << "- git revision: `" << e.value("git_revision", std::string("unknown")) << "`";
-  if (e.contains("git_dirty") && e["git_dirty"].is_boolean())
-    md << (e["git_dirty"].get<bool>() ? " (with uncommitted changes to tracked files in the working tree)" : " (clean)");
+  report::record_heading(md, e);
   md << "\n- started: " << e.value("started", std::string("?")) << ", wall time " << report::fixed(e, "wall_seconds", 1)
      << " s\n- budget: " << steps << " steps per method, seed " << e.value("seed", 0ULL) << ", value functions `"
      << e.value("value_functions", std::string("?")) << "`\n\n";

@@ -207,8 +207,7 @@ std::string render_sig_report(const nlohmann::json& e) {
   for (const auto& m : methods) {
     const std::string label = m.value("label", m.value("name", std::string("?")));
     if (!m.value("available", false)) {
-      unavailable.push_back("- " + label + ": not available (" + m.value("reason", std::string("no reason recorded")) +
-                            ")");
+      unavailable.push_back(report::not_available_line(label, m));
       md << "| " << label << " |";
       for (std::size_t k = 0; k < pos.size(); ++k) md << " not available |";
       md << "\n";
@@ -271,17 +270,9 @@ std::string render_sig_report(const nlohmann::json& e) {
   }
   md << "Per-map PNG and JSON (every start's outcome): `maps/`.\n\n";
 
-  if (!unavailable.empty()) {
-    md << "## Not available\n\n";
-    for (const auto& u : unavailable) md << u << "\n";
-    md << "\n";
-  }
+  report::not_available_section(md, unavailable);
 
-  md << "## Record\n\n";
-  md << "- git revision: `" << e.value("git_revision", std::string("unknown")) << "`";
-  if (e.contains("git_dirty") && e["git_dirty"].is_boolean()) {
-    md << (e["git_dirty"].get<bool>() ? " (with uncommitted changes to tracked files in the working tree)" : " (clean)");
-  }
+  report::record_heading(md, e);
   md << "\n";
   md << "- started: " << e.value("started", std::string("?")) << ", wall time " << fmt3(e, "wall_seconds") << " s\n";
   md << "- budget: " << steps << " steps per method, seed " << e.value("seed", 0ULL) << ", value functions `"
