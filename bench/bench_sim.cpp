@@ -128,20 +128,27 @@ void run(benchmark::State& state, Environment& env, DisturbanceSource* src, floa
   state.counters["episodes"] = static_cast<double>(episodes);
 }
 
+// Arg: 1 for `observation: relative` (the shipped SIG training configs), 0 for the raw positions.
+ReachAvoidSigConfig sig_config(const benchmark::State& state) {
+  ReachAvoidSigConfig c;
+  c.relative_observation = state.range(0) != 0;
+  return c;
+}
+
 void BM_SigHjAttacker(benchmark::State& state) {
   hj::LocalValueFunction v1v1(sig_1v1()), v1v0(sig_1v0());
   SigHjAttacker attacker(v1v1, v1v0);
-  ReachAvoidSig env;
+  ReachAvoidSig env(sig_config(state));
   run(state, env, &attacker, 0.0f);
 }
-BENCHMARK(BM_SigHjAttacker);
+BENCHMARK(BM_SigHjAttacker)->Arg(0)->Arg(1);
 
 void BM_SigScripted(benchmark::State& state) {
   ScriptedAttacker attacker;
-  ReachAvoidSig env;
+  ReachAvoidSig env(sig_config(state));
   run(state, env, &attacker, 0.0f);
 }
-BENCHMARK(BM_SigScripted);
+BENCHMARK(BM_SigScripted)->Arg(0)->Arg(1);
 
 void BM_DubinsHjAttacker(benchmark::State& state) {
   hj::LocalValueFunction vf(dubins_1v0());

@@ -87,7 +87,7 @@ void sig_observation(const ReachAvoidSigConfig& config, std::span<const double> 
   const auto relative = [&](double x, double y, double cx, double cy) {
     observation[k++] = static_cast<float>(x - cx);
     observation[k++] = static_cast<float>(y - cy);
-    observation[k++] = static_cast<float>(std::hypot(x - cx, y - cy));
+    observation[k++] = static_cast<float>(std::sqrt((x - cx) * (x - cx) + (y - cy) * (y - cy)));
   };
   relative(xA, yA, xD, yD);
   for (const auto& r : config.destinations) {
